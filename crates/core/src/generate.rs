@@ -162,7 +162,7 @@ mod tests {
         ];
         PlatoonWindow {
             id: WindowId { source: "s".into(), span: 0, start: 0 },
-            vehicle_ids: vec![1, 2],
+            vehicle_ids: vec!["1".into(), "2".into()],
             lengths: vec![None, None],
             lane: None,
             t0: Seconds(0.0),

@@ -157,7 +157,7 @@ mod tests {
     fn rec(x: Vec<Vec<f64>>) -> PlatoonWindow {
         PlatoonWindow {
             id: WindowId { source: "s".into(), span: 0, start: 0 },
-            vehicle_ids: (0..x.len() as u64).collect(),
+            vehicle_ids: (0..x.len()).map(|i| i.to_string()).collect(),
             lengths: vec![None; x.len()],
             lane: None,
             t0: Seconds(0.0),

@@ -30,7 +30,7 @@ pub struct PlatoonWindow {
     /// Provenance.
     pub id: WindowId,
     /// Vehicle ids in platoon order (leader first), unique within the source.
-    pub vehicle_ids: Vec<u64>,
+    pub vehicle_ids: Vec<String>,
     /// Vehicle lengths where the source gives them.
     pub lengths: Vec<Option<Metres>>,
     /// NGSIM lane number (1 = leftmost) where known.

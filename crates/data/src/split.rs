@@ -1,0 +1,238 @@
+//! Named train/evaluation splits of the shared data.
+//!
+//! ## `i80-lane2` — the paper's protocol on our data
+//!
+//! The paper trains on lanes 1, 3, 4 of reconstructed NGSIM I-80 and evaluates on lane 2. Here:
+//!
+//! - **sources**: every tidy file under `DATA_DIR/platoons/` whose name starts with `ngsim_i80`
+//!   (three processings of the same 15-minute recording ship with the data; a user's own
+//!   `platoon data extract-ngsim` output joins by being named so);
+//! - **evaluation**: the spans in lane 2, windows of 20 s at a stride of 20 s (non-overlapping);
+//! - **training**: every other span of those sources that shares no vehicle (within its source)
+//!   with an evaluation span, windows at a configurable stride (default 2 s);
+//! - **excluded**: spans that share a vehicle with an evaluation span (counted, not used), so no
+//!   recorded second of an evaluation vehicle leaks into training through an overlapping chain.
+
+use crate::error::DataError;
+use crate::prepare::{self, PrepareError, PrepareOptions};
+use crate::span::Span;
+use crate::tidy;
+use platoon_core::{PlatoonWindow, Seconds};
+use serde::Serialize;
+use std::collections::{BTreeMap, HashSet};
+use std::path::{Path, PathBuf};
+
+/// The splits this crate knows.
+pub const SPLITS: &[&str] = &["i80-lane2"];
+
+/// Options of a split.
+#[derive(Clone, Copy, Debug)]
+pub struct SplitOptions {
+    /// Resampling and window length.
+    pub prepare: PrepareOptions,
+    /// Stride of evaluation windows.
+    pub eval_stride: Seconds,
+    /// Stride of training windows.
+    pub train_stride: Seconds,
+}
+
+impl Default for SplitOptions {
+    fn default() -> Self {
+        Self { prepare: PrepareOptions::default(), eval_stride: Seconds(20.0), train_stride: Seconds(2.0) }
+    }
+}
+
+/// What can go wrong loading a split.
+#[derive(Debug, thiserror::Error)]
+pub enum SplitError {
+    /// No split of that name.
+    #[error("unknown split `{0}` (known: {known})", known = SPLITS.join(", "))]
+    Unknown(String),
+    /// The data folder holds no file the split needs.
+    #[error("{}: no tidy platoon files matching `{pattern}` (set --data-dir or PLATOON_DATA_DIR)", dir.display())]
+    NoData {
+        /// The folder searched.
+        dir: PathBuf,
+        /// The file-name pattern.
+        pattern: String,
+    },
+    /// A file could not be read.
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// A span could not be resampled.
+    #[error(transparent)]
+    Prepare(#[from] PrepareError),
+}
+
+/// Counts of one source within a split.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SourceCounts {
+    /// Source name.
+    pub source: String,
+    /// Spans in the source.
+    pub spans: usize,
+    /// Spans used for evaluation.
+    pub eval_spans: usize,
+    /// Spans used for training.
+    pub train_spans: usize,
+    /// Spans left out because they share a vehicle with an evaluation span.
+    pub excluded_spans: usize,
+    /// Used spans too short to give one window after resampling.
+    pub too_short_spans: usize,
+    /// Evaluation windows.
+    pub eval_windows: usize,
+    /// Training windows.
+    pub train_windows: usize,
+    /// Evaluation windows with artefact flags.
+    pub eval_flagged: usize,
+    /// Training windows with artefact flags.
+    pub train_flagged: usize,
+    /// Distinct vehicles in evaluation spans.
+    pub eval_vehicles: usize,
+    /// Distinct vehicles in training spans.
+    pub train_vehicles: usize,
+}
+
+/// A loaded split.
+#[derive(Clone, Debug)]
+pub struct Split {
+    /// Its name.
+    pub name: String,
+    /// Evaluation windows.
+    pub eval: Vec<PlatoonWindow>,
+    /// Training windows.
+    pub train: Vec<PlatoonWindow>,
+    /// Per-source counts.
+    pub counts: Vec<SourceCounts>,
+}
+
+/// The tidy platoon files of a data folder (`DATA_DIR/platoons/*.csv[.gz]`, index excluded), sorted.
+pub fn tidy_files(data_dir: &Path) -> Result<Vec<PathBuf>, DataError> {
+    let dir = data_dir.join("platoons");
+    let rd = std::fs::read_dir(&dir).map_err(|source| DataError::Io { path: dir.clone(), source })?;
+    let mut files: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            (n.ends_with(".csv") || n.ends_with(".csv.gz")) && !n.starts_with("platoon_index")
+        })
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+/// Loads the split `name` from `data_dir`.
+pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Split, SplitError> {
+    if name != "i80-lane2" {
+        return Err(SplitError::Unknown(name.to_string()));
+    }
+    let prefix = "ngsim_i80";
+    let files: Vec<PathBuf> = tidy_files(data_dir)?
+        .into_iter()
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with(prefix)))
+        .collect();
+    if files.is_empty() {
+        return Err(SplitError::NoData { dir: data_dir.join("platoons"), pattern: format!("{prefix}*.csv[.gz]") });
+    }
+    let mut by_source: BTreeMap<String, Vec<Span>> = BTreeMap::new();
+    for f in &files {
+        for s in tidy::read_spans(f)? {
+            by_source.entry(s.source.clone()).or_default().push(s);
+        }
+    }
+    let p = &opts.prepare;
+    let (eval_stride, train_stride) = (p.stride_samples(opts.eval_stride), p.stride_samples(opts.train_stride));
+    let mut split = Split { name: name.to_string(), eval: Vec::new(), train: Vec::new(), counts: Vec::new() };
+    for (source, spans) in by_source {
+        let eval_vehicles: HashSet<String> =
+            spans.iter().filter(|s| s.lane == Some(2)).flat_map(|s| s.vehicle_ids()).collect();
+        let mut c = SourceCounts { source, spans: spans.len(), ..Default::default() };
+        let mut train_vehicles = HashSet::new();
+        for s in &spans {
+            let is_eval = s.lane == Some(2);
+            if !is_eval && s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id)) {
+                c.excluded_spans += 1;
+                continue;
+            }
+            let r = prepare::resample(s, p)?;
+            let w = prepare::windows(s, &r, p, if is_eval { eval_stride } else { train_stride });
+            if w.is_empty() {
+                c.too_short_spans += 1;
+            }
+            let flagged = w.iter().filter(|w| !w.flags.is_empty()).count();
+            if is_eval {
+                c.eval_spans += 1;
+                c.eval_windows += w.len();
+                c.eval_flagged += flagged;
+                split.eval.extend(w);
+            } else {
+                c.train_spans += 1;
+                c.train_windows += w.len();
+                c.train_flagged += flagged;
+                train_vehicles.extend(s.vehicle_ids());
+                split.train.extend(w);
+            }
+        }
+        c.eval_vehicles = eval_vehicles.len();
+        c.train_vehicles = train_vehicles.len();
+        split.counts.push(c);
+    }
+    Ok(split)
+}
+
+/// Per-source description of the whole data folder, independent of any split.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SourceSummary {
+    /// Source name.
+    pub source: String,
+    /// The file it was read from.
+    pub file: PathBuf,
+    /// Spans.
+    pub spans: usize,
+    /// Distinct vehicles.
+    pub vehicles: usize,
+    /// Total span duration, seconds.
+    pub seconds: f64,
+    /// Lanes and their span counts (`None` = unknown).
+    pub lanes: BTreeMap<String, usize>,
+    /// Windows (default length and dt) at a stride equal to the window length.
+    pub windows_disjoint: usize,
+    /// Windows at a stride of 2 s.
+    pub windows_stride_2s: usize,
+}
+
+/// Describes every tidy file of the data folder.
+pub fn summarize(data_dir: &Path, p: &PrepareOptions) -> Result<Vec<SourceSummary>, SplitError> {
+    let files = tidy_files(data_dir)?;
+    if files.is_empty() {
+        return Err(SplitError::NoData { dir: data_dir.join("platoons"), pattern: "*.csv[.gz]".into() });
+    }
+    let mut out: Vec<SourceSummary> = Vec::new();
+    for f in files {
+        let mut by_source: BTreeMap<String, Vec<Span>> = BTreeMap::new();
+        for s in tidy::read_spans(&f)? {
+            by_source.entry(s.source.clone()).or_default().push(s);
+        }
+        for (source, spans) in by_source {
+            let mut sum = SourceSummary {
+                source,
+                file: f.clone(),
+                spans: spans.len(),
+                vehicles: spans.iter().flat_map(|s| s.vehicle_ids()).collect::<HashSet<_>>().len(),
+                seconds: spans.iter().map(|s| s.duration().get()).sum(),
+                lanes: BTreeMap::new(),
+                windows_disjoint: 0,
+                windows_stride_2s: 0,
+            };
+            for s in &spans {
+                let lane = s.lane.map_or_else(|| "unknown".to_string(), |l| l.to_string());
+                *sum.lanes.entry(lane).or_default() += 1;
+                let r = prepare::resample(s, p)?;
+                sum.windows_disjoint += prepare::windows(s, &r, p, p.window_samples - 1).len();
+                sum.windows_stride_2s += prepare::windows(s, &r, p, p.stride_samples(Seconds(2.0))).len();
+            }
+            out.push(sum);
+        }
+    }
+    Ok(out)
+}
