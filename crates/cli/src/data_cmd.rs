@@ -1,9 +1,8 @@
 //! `platoon data …`: inspect the data folder, convert raw NGSIM.
 
-use crate::DataDir;
+use crate::{DataDir, PrepArgs};
 use anyhow::{Context, Result};
-use platoon_data::prepare::PrepareOptions;
-use platoon_data::split::{self, SplitOptions};
+use platoon_data::split;
 
 /// Data subcommands.
 #[derive(clap::Subcommand, Debug)]
@@ -12,18 +11,21 @@ pub enum DataCommand {
     Summary {
         #[command(flatten)]
         data: DataDir,
+        #[command(flatten)]
+        prep: PrepArgs,
     },
 }
 
 /// Runs a data subcommand.
 pub fn run(c: DataCommand) -> Result<()> {
     match c {
-        DataCommand::Summary { data } => summary(&data),
+        DataCommand::Summary { data, prep } => summary(&data, &prep),
     }
 }
 
-fn summary(data: &DataDir) -> Result<()> {
-    let p = PrepareOptions::default();
+fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
+    let opts = prep.split_options()?;
+    let p = opts.prepare;
     let sources = split::summarize(&data.data_dir, &p).with_context(|| format!("reading {}", data.data_dir.display()))?;
     println!("data folder: {}", data.data_dir.display());
     println!(
@@ -34,7 +36,7 @@ fn summary(data: &DataDir) -> Result<()> {
     );
     println!(
         "{:<26} {:>6} {:>9} {:>9} {:>10} {:>11}  lanes (spans)",
-        "source", "spans", "vehicles", "hours", "win/20s", "win/2s"
+        "source", "spans", "vehicles", "hours", "win/disj.", "win/2s"
     );
     for s in &sources {
         let lanes: Vec<String> = s.lanes.iter().map(|(l, n)| format!("{l}:{n}")).collect();
@@ -50,8 +52,12 @@ fn summary(data: &DataDir) -> Result<()> {
         );
     }
     for name in split::SPLITS {
-        let sp = split::load_split(&data.data_dir, name, &SplitOptions::default())?;
-        println!("\nsplit {name}: evaluation = lane 2 at stride 20 s; training = spans sharing no vehicle with it, stride 2 s");
+        let sp = split::load_split(&data.data_dir, name, &opts)?;
+        println!(
+            "\nsplit {name}: evaluation = lane 2 at stride {} s; training = spans sharing no vehicle with it, stride {} s",
+            opts.eval_stride.get(),
+            opts.train_stride.get()
+        );
         println!(
             "{:<26} {:>6} {:>6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>9}",
             "source", "spans", "eval", "train", "excl.", "short", "eval win", "train win", "eval veh", "train veh"

@@ -2,10 +2,10 @@
 //! paper's metrics.
 
 use crate::models::{self, DEFAULT_VEHICLE_LENGTH};
-use crate::{DataDir, plots, progress};
+use crate::{DataDir, PrepArgs, plots, progress};
 use anyhow::{Context, Result, bail};
 use platoon_core::{GenerationOptions, Metrics, PlatoonTrajectory, PlatoonWindow, WindowErrors, generate};
-use platoon_data::split::{self, SourceCounts, SplitOptions};
+use platoon_data::split::{self, SourceCounts};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -30,6 +30,8 @@ pub struct EvalArgs {
     pub split: String,
     #[command(flatten)]
     pub data: DataDir,
+    #[command(flatten)]
+    pub prep: PrepArgs,
     /// Output folder for metrics.json, trajectories.csv and the plots (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -57,6 +59,7 @@ struct MetricsFile<'a> {
     mmaae_m: f64,
     dt_s: f64,
     window_s: f64,
+    smoothing_s: Option<f64>,
     vehicles_per_window: usize,
     /// The same metrics on the windows without artefact flags.
     unflagged: Headline,
@@ -90,8 +93,9 @@ struct PaperRow {
 /// Runs `platoon eval`.
 pub fn run(a: EvalArgs) -> Result<()> {
     let model = models::load(&a.model)?;
+    let opts = a.prep.split_options()?;
     let spin = progress::spinner(&format!("loading split {}", a.split));
-    let split = split::load_split(&a.data.data_dir, &a.split, &SplitOptions::default())
+    let split = split::load_split(&a.data.data_dir, &a.split, &opts)
         .with_context(|| format!("loading split `{}` from {}", a.split, a.data.data_dir.display()))?;
     spin.finish_and_clear();
     let windows = &split.eval;
@@ -145,6 +149,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         mmaae_m: metrics.mmaae_m,
         dt_s: windows[0].dt.get(),
         window_s: windows[0].duration().get(),
+        smoothing_s: a.prep.smooth,
         vehicles_per_window: windows[0].vehicles(),
         unflagged: Headline { windows: um.windows, mae_m: um.mae_m, mmaae_m: um.mmaae_m },
         default_length_m: DEFAULT_VEHICLE_LENGTH.get(),

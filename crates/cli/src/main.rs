@@ -50,6 +50,48 @@ pub struct DataDir {
     pub data_dir: PathBuf,
 }
 
+/// How recorded spans become windows (shared by every command that reads a split).
+#[derive(clap::Args, Debug, Clone)]
+pub struct PrepArgs {
+    /// Decision interval dt, seconds; 10 Hz data is decimated to it and speeds become backward
+    /// differences of positions at dt (the paper: 0.5 s).
+    #[arg(long, default_value_t = 0.5)]
+    pub dt: f64,
+    /// Window length, seconds (the paper: 20 s, i.e. 41 samples at 0.5 s).
+    #[arg(long, default_value_t = 20.0)]
+    pub window: f64,
+    /// Stride between training windows, seconds (evaluation windows never overlap).
+    #[arg(long, default_value_t = 2.0)]
+    pub train_stride: f64,
+    /// Smooth positions with a centred moving average this many seconds wide before resampling
+    /// (default: off; backward differences over dt already average dt/0.1 s intervals).
+    #[arg(long)]
+    pub smooth: Option<f64>,
+}
+
+impl PrepArgs {
+    /// The split options these flags describe, validated.
+    pub fn split_options(&self) -> anyhow::Result<platoon_data::split::SplitOptions> {
+        use platoon_core::Seconds;
+        anyhow::ensure!(self.dt > 0.0 && self.dt.is_finite(), "--dt must be a positive number of seconds");
+        anyhow::ensure!(self.window >= self.dt, "--window must be at least --dt");
+        anyhow::ensure!(self.train_stride > 0.0, "--train-stride must be positive");
+        if let Some(s) = self.smooth {
+            anyhow::ensure!(s > 0.0 && s.is_finite(), "--smooth must be a positive number of seconds");
+        }
+        let samples = (self.window / self.dt).round() as usize + 1;
+        Ok(platoon_data::split::SplitOptions {
+            prepare: platoon_data::prepare::PrepareOptions {
+                dt: Seconds(self.dt),
+                window_samples: samples,
+                smoothing: self.smooth.map(Seconds),
+            },
+            eval_stride: Seconds(self.window),
+            train_stride: Seconds(self.train_stride),
+        })
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)

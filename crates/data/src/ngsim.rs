@@ -484,49 +484,58 @@ fn merge_periods(mut builders: Vec<Builder>) -> Vec<Builder> {
 /// Sorts a builder's rows by frame (stable), drops repeated frames (keeping the first) and
 /// counts them.
 fn finish(b: Builder, location: Option<String>, stats: &mut ReadStats) -> NgsimVehicle {
-    let n = b.frame.len();
     let mut out = NgsimVehicle {
         id: b.key.1,
         location,
         period_ms: b.key.2.map(|m| m * 60_000),
         length: (b.length_ft > 0.0).then(|| Metres::from_feet(b.length_ft)),
-        frame: Vec::with_capacity(n),
-        y_ft: Vec::with_capacity(n),
-        v_ftps: Vec::with_capacity(n),
-        a_ftps2: Vec::with_capacity(n),
-        lane: Vec::with_capacity(n),
-        preceding: Vec::with_capacity(n),
+        frame: Vec::new(),
+        y_ft: Vec::new(),
+        v_ftps: Vec::new(),
+        a_ftps2: Vec::new(),
+        lane: Vec::new(),
+        preceding: Vec::new(),
     };
-    let sorted = b.frame.windows(2).all(|w| w[0] < w[1]);
-    let order: Vec<u32> = if sorted {
-        Vec::new()
+    if b.frame.windows(2).all(|w| w[0] < w[1]) {
+        // Already in order without repeats (per-period files): keep the vectors as they are.
+        out.frame = b.frame;
+        out.y_ft = b.y;
+        out.v_ftps = b.v;
+        out.a_ftps2 = b.a;
+        out.lane = b.lane;
+        out.preceding = b.prec;
     } else {
-        let mut o: Vec<u32> = (0..n as u32).collect();
-        o.sort_by_key(|&i| b.frame[i as usize]); // stable: file order between equal frames
-        o
-    };
-    let mut kept: usize = 0; // index in `b` of the last row kept
-    for j in 0..n {
-        let i = if sorted { j } else { order[j] as usize };
-        if out.frame.last() == Some(&b.frame[i]) {
-            stats.duplicates += 1;
-            let same = b.y[kept] == b.y[i]
-                && b.v[kept] == b.v[i]
-                && b.a[kept] == b.a[i]
-                && b.lane[kept] == b.lane[i]
-                && b.prec[kept] == b.prec[i];
-            if !same {
-                stats.conflicting_duplicates += 1;
+        let n = b.frame.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| b.frame[i]); // stable: file order decides between equal frames
+        out.frame.reserve_exact(n);
+        out.y_ft.reserve_exact(n);
+        out.v_ftps.reserve_exact(n);
+        out.a_ftps2.reserve_exact(n);
+        out.lane.reserve_exact(n);
+        out.preceding.reserve_exact(n);
+        let mut kept = 0; // index in `b` of the last row kept
+        for i in order {
+            if out.frame.last() == Some(&b.frame[i]) {
+                stats.duplicates += 1;
+                let same = b.y[kept] == b.y[i]
+                    && b.v[kept] == b.v[i]
+                    && b.a[kept] == b.a[i]
+                    && b.lane[kept] == b.lane[i]
+                    && b.prec[kept] == b.prec[i];
+                if !same {
+                    stats.conflicting_duplicates += 1;
+                }
+                continue;
             }
-            continue;
+            kept = i;
+            out.frame.push(b.frame[i]);
+            out.y_ft.push(b.y[i]);
+            out.v_ftps.push(b.v[i]);
+            out.a_ftps2.push(b.a[i]);
+            out.lane.push(b.lane[i]);
+            out.preceding.push(b.prec[i]);
         }
-        kept = i;
-        out.frame.push(b.frame[i]);
-        out.y_ft.push(b.y[i]);
-        out.v_ftps.push(b.v[i]);
-        out.a_ftps2.push(b.a[i]);
-        out.lane.push(b.lane[i]);
-        out.preceding.push(b.prec[i]);
     }
     out.frame.shrink_to_fit();
     out.y_ft.shrink_to_fit();

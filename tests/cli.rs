@@ -1,0 +1,145 @@
+//! Whole-system tests of the `platoon` binary on the real shared data.
+//!
+//! Each test runs the built binary as a user would and checks its outputs against facts derived
+//! independently of the code under test: the data set's own index file, and the trajectories the
+//! run wrote (from which the metrics are recomputed here).
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn data_dir() -> PathBuf {
+    let dir = std::env::var_os("PLATOON_DATA_DIR").map_or_else(
+        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
+        PathBuf::from,
+    );
+    assert!(dir.is_dir(), "the whole-system tests need the shared data folder, not found at {}", dir.display());
+    dir
+}
+
+fn platoon(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_platoon"))
+        .args(args)
+        .env("PLATOON_DATA_DIR", data_dir())
+        .env("PLATOON_LOG", "warn")
+        .output()
+        .expect("run platoon")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = platoon(args);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "platoon {args:?} failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    stdout
+}
+
+/// The lane-2 I-80 spans according to the data set's own index (`platoon_index.csv`).
+fn lane2_spans_from_index() -> Vec<(String, f64)> {
+    let mut r = csv::Reader::from_path(data_dir().join("platoons/platoon_index.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (src, lane, t0, t1) = (col("source"), col("lane"), col("t_start_s"), col("t_end_s"));
+    r.records()
+        .map(|r| r.unwrap())
+        .filter(|r| r[src].starts_with("ngsim_i80") && &r[lane] == "2")
+        .map(|r| (r[src].to_string(), r[t1].parse::<f64>().unwrap() - r[t0].parse::<f64>().unwrap()))
+        .collect()
+}
+
+#[test]
+fn eval_idm_writes_consistent_metrics_and_plots() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("idm");
+    let stdout = ok(&["eval", "--model", "idm", "--split", "i80-lane2", "--out", dir.to_str().unwrap()]);
+    assert!(stdout.contains("MAE (m)"), "prints a table:\n{stdout}");
+
+    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["model"], "idm");
+    assert_eq!(m["split"], "i80-lane2");
+
+    // Window count from the index: a span of duration D gives floor((D − 0.5 s) / 20 s) windows
+    // (windows start one resampled sample in, so that every speed is a backward difference).
+    let spans = lane2_spans_from_index();
+    assert_eq!(spans.len(), 24, "the data README promises 24 lane-2 spans");
+    let expected: usize = spans.iter().map(|(_, d)| ((d - 0.5 + 1e-6) / 20.0).floor() as usize).sum();
+    assert_eq!(m["windows"].as_u64().unwrap() as usize, expected);
+
+    // Recompute MAE and MMaAE from the trajectories the run wrote.
+    let mut r = csv::Reader::from_path(dir.join("trajectories.csv")).unwrap();
+    let mut per_window: BTreeMap<String, Vec<(usize, f64, f64, f64)>> = BTreeMap::new();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        per_window.entry(rec[0].to_string()).or_default().push((
+            rec[1].parse().unwrap(),
+            rec[3].parse().unwrap(),
+            rec[4].parse().unwrap(),
+            rec[5].parse().unwrap(),
+        ));
+    }
+    assert_eq!(per_window.len(), expected);
+    let (mut mae_sum, mut max_sum) = (0.0, 0.0);
+    for rows in per_window.values() {
+        let t_first = rows.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
+        let mut ae = Vec::new();
+        for &(pos, t, xr, xg) in rows {
+            if pos == 1 {
+                assert_eq!(xr, xg, "the leader is prescribed");
+            } else if t > t_first + 1e-9 {
+                ae.push((xr - xg).abs());
+            } else {
+                assert_eq!(xr, xg, "followers start from the record");
+            }
+        }
+        assert_eq!(ae.len(), 4 * 40);
+        mae_sum += ae.iter().sum::<f64>() / ae.len() as f64;
+        max_sum += ae.iter().copied().fold(0.0, f64::max);
+    }
+    let n = per_window.len() as f64;
+    // trajectories.csv rounds positions to 0.1 mm
+    assert!((m["mae_m"].as_f64().unwrap() - mae_sum / n).abs() < 1e-3);
+    assert!((m["mmaae_m"].as_f64().unwrap() - max_sum / n).abs() < 1e-3);
+    assert!(m["unflagged"]["windows"].as_u64().unwrap() <= m["windows"].as_u64().unwrap());
+
+    for plot in ["ae_cdf.svg", "pmaae_cdf.svg", "heat_map.svg", "trajectories.svg"] {
+        let text = std::fs::read_to_string(dir.join(plot)).unwrap();
+        assert!(text.contains("<svg") && text.trim_end().ends_with("</svg>"), "{plot} is a whole SVG");
+    }
+    let no_tmp = std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp"));
+    assert!(no_tmp, "no temporary file left behind");
+}
+
+#[test]
+fn data_summary_counts_match_the_index() {
+    let stdout = ok(&["data", "summary"]);
+    // spans per source, from the index
+    let mut r = csv::Reader::from_path(data_dir().join("platoons/platoon_index.csv")).unwrap();
+    let mut spans: HashMap<String, usize> = HashMap::new();
+    for rec in r.records() {
+        *spans.entry(rec.unwrap()[0].to_string()).or_default() += 1;
+    }
+    for (source, n) in spans {
+        let line = stdout.lines().find(|l| l.starts_with(&source)).unwrap_or_else(|| panic!("{source} missing:\n{stdout}"));
+        let got: usize = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+        assert_eq!(got, n, "spans of {source}");
+    }
+    assert!(stdout.contains("split i80-lane2"), "{stdout}");
+}
+
+#[test]
+fn bad_invocations_fail_with_a_precise_message() {
+    let out = platoon(&["eval", "--model", "nope", "--out", "/tmp/never-written"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("unknown model `nope`"), "{err}");
+    assert!(!Path::new("/tmp/never-written").exists(), "nothing written on a bad model");
+
+    let empty = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_platoon"))
+        .args(["eval", "--model", "idm", "--data-dir", empty.path().to_str().unwrap(), "--out"])
+        .arg(empty.path().join("o"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("platoons"), "names the missing folder: {err}");
+}
