@@ -1,8 +1,12 @@
 //! `platoon data …`: inspect the data folder, convert raw NGSIM.
 
-use crate::{DataDir, PrepArgs};
-use anyhow::{Context, Result};
+use crate::{DataDir, PrepArgs, progress};
+use anyhow::{Context, Result, ensure};
+use platoon_core::Seconds;
+use platoon_data::extract::{ExtractOptions, extract_spans};
+use platoon_data::ngsim::{NgsimOptions, read_ngsim};
 use platoon_data::split;
+use std::path::PathBuf;
 
 /// Data subcommands.
 #[derive(clap::Subcommand, Debug)]
@@ -14,12 +18,43 @@ pub enum DataCommand {
         #[command(flatten)]
         prep: PrepArgs,
     },
+    /// Find platoons in raw NGSIM and write them in the tidy platoon format.
+    ///
+    /// A platoon is a chain of N vehicles in one lane in which, at every 10 Hz frame, each
+    /// follower's `Preceding` is the vehicle ahead, every member is observed and nobody changes
+    /// lane, lasting at least T seconds (first to last sample). Reads the per-period 18-column
+    /// files and the data portal's combined export of all sites (choose one with --location).
+    ExtractNgsim(ExtractArgs),
+}
+
+/// Flags of `platoon data extract-ngsim`.
+#[derive(clap::Args, Debug)]
+pub struct ExtractArgs {
+    /// Raw NGSIM CSV, plain or gzip-compressed.
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Tidy CSV to write (plain CSV; written whole or not at all).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Vehicles per platoon, leader included.
+    #[arg(long, default_value_t = 5)]
+    pub vehicles: usize,
+    /// Minimum duration, seconds.
+    #[arg(long, default_value_t = 20.0)]
+    pub min_duration: f64,
+    /// Keep only rows whose `Location` is this (combined export), e.g. `i-80`.
+    #[arg(long)]
+    pub location: Option<String>,
+    /// Value of the tidy `source` column; default: `ngsim_` + the input's file stem.
+    #[arg(long)]
+    pub source: Option<String>,
 }
 
 /// Runs a data subcommand.
 pub fn run(c: DataCommand) -> Result<()> {
     match c {
         DataCommand::Summary { data, prep } => summary(&data, &prep),
+        DataCommand::ExtractNgsim(a) => extract(&a),
     }
 }
 
@@ -86,6 +121,63 @@ fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
             sp.train.len(),
             tf
         );
+    }
+    Ok(())
+}
+
+fn extract(a: &ExtractArgs) -> Result<()> {
+    ensure!(a.vehicles >= 2, "--vehicles must be at least 2 (a leader and a follower)");
+    ensure!(a.min_duration >= 0.0 && a.min_duration.is_finite(), "--min-duration must be a non-negative number of seconds");
+    let size = std::fs::metadata(&a.input).with_context(|| format!("reading {}", a.input.display()))?.len();
+    let source = a.source.clone().unwrap_or_else(|| {
+        let name = a.input.file_name().and_then(|n| n.to_str()).unwrap_or("raw");
+        let stem = name.trim_end_matches(".gz").trim_end_matches(".csv");
+        format!("ngsim_{stem}")
+    });
+    // The bar counts decompressed bytes; for a .gz file its length is unknown, so show bytes only.
+    let pb = if a.input.extension().is_some_and(|e| e == "gz") {
+        progress::bytes_unknown("reading")
+    } else {
+        progress::bytes(size, "reading")
+    };
+    let mut tick = |b: u64| pb.set_position(b);
+    let data = read_ngsim(&a.input, &NgsimOptions { location: a.location.clone() }, Some(&mut tick))?;
+    pb.finish_and_clear();
+    let st = &data.stats;
+    println!(
+        "{}: {} rows, {} kept ({} other location, {} duplicates), {} vehicles",
+        a.input.display(),
+        st.rows_read,
+        st.rows_kept,
+        st.rows_other_location,
+        st.duplicates,
+        data.vehicles.len()
+    );
+    if !st.locations.is_empty() {
+        println!("locations in file: {}", st.locations.join(", "));
+    }
+    let opts = ExtractOptions { vehicles: a.vehicles, min_duration: Seconds(a.min_duration) };
+    let spans = extract_spans(&data, &source, &opts);
+    crate::eval::write_atomically(&a.out, |w| Ok(platoon_data::tidy::write_spans(w, &spans)?))?;
+    println!(
+        "{} platoons of {} vehicles lasting ≥ {} s (source `{source}`) written to {}",
+        spans.len(),
+        a.vehicles,
+        a.min_duration,
+        a.out.display()
+    );
+    for s in spans.iter().take(20) {
+        println!(
+            "  {:>4}  lane {:<2} {:>8.1}–{:<8.1} s  vehicles {}",
+            s.platoon_id,
+            s.lane.map_or("?".into(), |l| l.to_string()),
+            s.t.first().map_or(0.0, |t| t.get()),
+            s.t.last().map_or(0.0, |t| t.get()),
+            s.vehicle_ids().join(" ")
+        );
+    }
+    if spans.len() > 20 {
+        println!("  … {} more", spans.len() - 20);
     }
     Ok(())
 }

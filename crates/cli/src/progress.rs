@@ -2,18 +2,6 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-/// A bar over `len` items.
-pub fn bar(len: u64, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len);
-    pb.set_style(
-        ProgressStyle::with_template("{msg:>12} [{bar:30}] {pos}/{len} {elapsed_precise} eta {eta}")
-            .expect("static template")
-            .progress_chars("=> "),
-    );
-    pb.set_message(what.to_string());
-    pb
-}
-
 /// A bar over `len` bytes.
 pub fn bytes(len: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(len);
@@ -23,6 +11,17 @@ pub fn bytes(len: u64, what: &str) -> ProgressBar {
             .progress_chars("=> "),
     );
     pb.set_message(what.to_string());
+    pb
+}
+
+/// A byte counter for a stream of unknown length (e.g. a gzip file's decompressed size).
+pub fn bytes_unknown(what: &str) -> ProgressBar {
+    let pb = ProgressBar::new_spinner();
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} {msg} {bytes} ({bytes_per_sec}) {elapsed_precise}").expect("static template"),
+    );
+    pb.set_message(what.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(120));
     pb
 }
 
