@@ -13,7 +13,11 @@ fn data_dir() -> PathBuf {
         || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
         PathBuf::from,
     );
-    assert!(dir.is_dir(), "the whole-system tests need the shared data folder, not found at {}", dir.display());
+    assert!(
+        dir.is_dir(),
+        "the whole-system tests need the shared data folder, not found at {}",
+        dir.display()
+    );
     dir
 }
 
@@ -29,7 +33,11 @@ fn platoon(args: &[&str]) -> std::process::Output {
 fn ok(args: &[&str]) -> String {
     let out = platoon(args);
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(out.status.success(), "platoon {args:?} failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "platoon {args:?} failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     stdout
 }
 
@@ -42,7 +50,12 @@ fn lane2_spans_from_index() -> Vec<(String, f64)> {
     r.records()
         .map(|r| r.unwrap())
         .filter(|r| r[src].starts_with("ngsim_i80") && &r[lane] == "2")
-        .map(|r| (r[src].to_string(), r[t1].parse::<f64>().unwrap() - r[t0].parse::<f64>().unwrap()))
+        .map(|r| {
+            (
+                r[src].to_string(),
+                r[t1].parse::<f64>().unwrap() - r[t0].parse::<f64>().unwrap(),
+            )
+        })
         .collect()
 }
 
@@ -50,10 +63,19 @@ fn lane2_spans_from_index() -> Vec<(String, f64)> {
 fn eval_idm_writes_consistent_metrics_and_plots() {
     let out = tempfile::tempdir().unwrap();
     let dir = out.path().join("idm");
-    let stdout = ok(&["eval", "--model", "idm", "--split", "i80-lane2", "--out", dir.to_str().unwrap()]);
+    let stdout = ok(&[
+        "eval",
+        "--model",
+        "idm",
+        "--split",
+        "i80-lane2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(stdout.contains("MAE (m)"), "prints a table:\n{stdout}");
 
-    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(m["model"], "idm");
     assert_eq!(m["split"], "i80-lane2");
 
@@ -61,7 +83,10 @@ fn eval_idm_writes_consistent_metrics_and_plots() {
     // (windows start one resampled sample in, so that every speed is a backward difference).
     let spans = lane2_spans_from_index();
     assert_eq!(spans.len(), 24, "the data README promises 24 lane-2 spans");
-    let expected: usize = spans.iter().map(|(_, d)| ((d - 0.5 + 1e-6) / 20.0).floor() as usize).sum();
+    let expected: usize = spans
+        .iter()
+        .map(|(_, d)| ((d - 0.5 + 1e-6) / 20.0).floor() as usize)
+        .sum();
     assert_eq!(m["windows"].as_u64().unwrap() as usize, expected);
 
     // Recompute MAE and MMaAE from the trajectories the run wrote.
@@ -100,11 +125,21 @@ fn eval_idm_writes_consistent_metrics_and_plots() {
     assert!((m["mmaae_m"].as_f64().unwrap() - max_sum / n).abs() < 1e-3);
     assert!(m["unflagged"]["windows"].as_u64().unwrap() <= m["windows"].as_u64().unwrap());
 
-    for plot in ["ae_cdf.svg", "pmaae_cdf.svg", "heat_map.svg", "trajectories.svg"] {
+    for plot in [
+        "ae_cdf.svg",
+        "pmaae_cdf.svg",
+        "heat_map.svg",
+        "trajectories.svg",
+    ] {
         let text = std::fs::read_to_string(dir.join(plot)).unwrap();
-        assert!(text.contains("<svg") && text.trim_end().ends_with("</svg>"), "{plot} is a whole SVG");
+        assert!(
+            text.contains("<svg") && text.trim_end().ends_with("</svg>"),
+            "{plot} is a whole SVG"
+        );
     }
-    let no_tmp = std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp"));
+    let no_tmp = std::fs::read_dir(&dir)
+        .unwrap()
+        .all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp"));
     assert!(no_tmp, "no temporary file left behind");
 }
 
@@ -118,7 +153,10 @@ fn data_summary_counts_match_the_index() {
         *spans.entry(rec.unwrap()[0].to_string()).or_default() += 1;
     }
     for (source, n) in spans {
-        let line = stdout.lines().find(|l| l.starts_with(&source)).unwrap_or_else(|| panic!("{source} missing:\n{stdout}"));
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&source))
+            .unwrap_or_else(|| panic!("{source} missing:\n{stdout}"));
         let got: usize = line.split_whitespace().nth(1).unwrap().parse().unwrap();
         assert_eq!(got, n, "spans of {source}");
     }
@@ -131,11 +169,21 @@ fn bad_invocations_fail_with_a_precise_message() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("unknown model `nope`"), "{err}");
-    assert!(!Path::new("/tmp/never-written").exists(), "nothing written on a bad model");
+    assert!(
+        !Path::new("/tmp/never-written").exists(),
+        "nothing written on a bad model"
+    );
 
     let empty = tempfile::tempdir().unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_platoon"))
-        .args(["eval", "--model", "idm", "--data-dir", empty.path().to_str().unwrap(), "--out"])
+        .args([
+            "eval",
+            "--model",
+            "idm",
+            "--data-dir",
+            empty.path().to_str().unwrap(),
+            "--out",
+        ])
         .arg(empty.path().join("o"))
         .output()
         .unwrap();

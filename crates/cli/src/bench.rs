@@ -50,8 +50,18 @@ pub enum BenchCommand {
 /// Runs a benchmark.
 pub fn run(c: BenchCommand) -> Result<()> {
     match c {
-        BenchCommand::Ngsim { input, data, repeat } => ngsim(input, &data, repeat.max(1)),
-        BenchCommand::Generate { model, split, data, prep, repeat } => gen_bench(&model, &split, &data, &prep, repeat.max(1)),
+        BenchCommand::Ngsim {
+            input,
+            data,
+            repeat,
+        } => ngsim(input, &data, repeat.max(1)),
+        BenchCommand::Generate {
+            model,
+            split,
+            data,
+            prep,
+            repeat,
+        } => gen_bench(&model, &split, &data, &prep, repeat.max(1)),
     }
 }
 
@@ -79,20 +89,26 @@ fn drain(mut r: impl Read) -> std::io::Result<u64> {
 }
 
 fn ngsim(input: Option<PathBuf>, data: &DataDir, repeat: usize) -> Result<()> {
-    let input = input.unwrap_or_else(|| data.data_dir.join("ngsim_raw/i80_camera6_coifman_li_2017.csv.gz"));
+    let input = input.unwrap_or_else(|| {
+        data.data_dir
+            .join("ngsim_raw/i80_camera6_coifman_li_2017.csv.gz")
+    });
     let gz = std::fs::read(&input).with_context(|| format!("reading {}", input.display()))?;
     let compressed = gz.len() as u64;
     let is_gz = gz.starts_with(&[0x1f, 0x8b]);
     // A plain copy in the system temp folder, to time parsing without inflate.
     let tmp = tempfile_path(&input);
     let plain_len = if is_gz {
-        let mut f = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let mut f =
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
         std::io::copy(&mut flate2::read::MultiGzDecoder::new(&gz[..]), &mut f)?
     } else {
         std::fs::copy(&input, &tmp)?
     };
     let result = (|| -> Result<()> {
-        let rows = read_ngsim(&tmp, &NgsimOptions::default(), None)?.stats.rows_read;
+        let rows = read_ngsim(&tmp, &NgsimOptions::default(), None)?
+            .stats
+            .rows_read;
         println!(
             "input: {} ({:.1} MB on disk, {:.1} MB of CSV, {} rows); best of {repeat}\n",
             input.display(),
@@ -100,7 +116,10 @@ fn ngsim(input: Option<PathBuf>, data: &DataDir, repeat: usize) -> Result<()> {
             plain_len as f64 / 1e6,
             rows
         );
-        println!("{:<34} {:>9} {:>10} {:>12} {:>9}", "operation", "seconds", "CSV MB/s", "rows/s", "vs floor");
+        println!(
+            "{:<34} {:>9} {:>10} {:>12} {:>9}",
+            "operation", "seconds", "CSV MB/s", "rows/s", "vs floor"
+        );
         let row = |name: &str, d: Duration, floor: Option<Duration>| {
             let s = d.as_secs_f64();
             println!(
@@ -109,17 +128,28 @@ fn ngsim(input: Option<PathBuf>, data: &DataDir, repeat: usize) -> Result<()> {
                 s,
                 plain_len as f64 / 1e6 / s,
                 rows as f64 / s,
-                floor.map_or("floor".to_string(), |f| format!("{:.2}×", s / f.as_secs_f64()))
+                floor.map_or("floor".to_string(), |f| format!(
+                    "{:.2}×",
+                    s / f.as_secs_f64()
+                ))
             );
         };
         let (read_floor, _) = best(repeat, || Ok(drain(std::fs::File::open(&tmp)?)?))?;
         row("read plain CSV bytes, page cache", read_floor, None);
-        let (parse_plain, _) = best(repeat, || Ok(read_ngsim(&tmp, &NgsimOptions::default(), None)?))?;
+        let (parse_plain, _) = best(repeat, || {
+            Ok(read_ngsim(&tmp, &NgsimOptions::default(), None)?)
+        })?;
         row("read_ngsim, plain CSV", parse_plain, Some(read_floor));
         if is_gz {
-            let (inflate, _) = best(repeat, || Ok(drain(flate2::read::MultiGzDecoder::new(std::fs::File::open(&input)?))?))?;
+            let (inflate, _) = best(repeat, || {
+                Ok(drain(flate2::read::MultiGzDecoder::new(
+                    std::fs::File::open(&input)?,
+                ))?)
+            })?;
             row("inflate gzip only", inflate, None);
-            let (parse_gz, _) = best(repeat, || Ok(read_ngsim(&input, &NgsimOptions::default(), None)?))?;
+            let (parse_gz, _) = best(repeat, || {
+                Ok(read_ngsim(&input, &NgsimOptions::default(), None)?)
+            })?;
             row("read_ngsim, gzip", parse_gz, Some(inflate));
         }
         Ok(())
@@ -129,24 +159,45 @@ fn ngsim(input: Option<PathBuf>, data: &DataDir, repeat: usize) -> Result<()> {
 }
 
 fn tempfile_path(input: &Path) -> PathBuf {
-    let stem = input.file_name().and_then(|n| n.to_str()).unwrap_or("ngsim").trim_end_matches(".gz");
+    let stem = input
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("ngsim")
+        .trim_end_matches(".gz");
     std::env::temp_dir().join(format!("platoon-bench-{}-{stem}", std::process::id()))
 }
 
-fn gen_bench(model: &str, split_name: &str, data: &DataDir, prep: &PrepArgs, repeat: usize) -> Result<()> {
+fn gen_bench(
+    model: &str,
+    split_name: &str,
+    data: &DataDir,
+    prep: &PrepArgs,
+    repeat: usize,
+) -> Result<()> {
     let model = models::load(model)?;
     let sp = split::load_split(&data.data_dir, split_name, &prep.split_options()?)?;
     let windows = &sp.train;
-    ensure!(!windows.is_empty(), "split {split_name} has no training windows");
-    let opts = GenerationOptions { default_length: DEFAULT_VEHICLE_LENGTH };
-    let vsteps = windows.iter().map(|w| (w.vehicles() - 1) * (w.samples() - 1)).sum::<usize>() as f64;
+    ensure!(
+        !windows.is_empty(),
+        "split {split_name} has no training windows"
+    );
+    let opts = GenerationOptions {
+        default_length: DEFAULT_VEHICLE_LENGTH,
+    };
+    let vsteps = windows
+        .iter()
+        .map(|w| (w.vehicles() - 1) * (w.samples() - 1))
+        .sum::<usize>() as f64;
     println!(
         "model {}: {} training windows of split {split_name}, {} vehicle-steps per pass; best of {repeat}\n",
         model.name(),
         windows.len(),
         vsteps
     );
-    println!("{:<40} {:>10} {:>16} {:>8}", "mode", "seconds", "vehicle-steps/s", "ratio");
+    println!(
+        "{:<40} {:>10} {:>16} {:>8}",
+        "mode", "seconds", "vehicle-steps/s", "ratio"
+    );
     let (batched, _) = best(repeat, || Ok(generate(model.as_ref(), windows, opts)?))?;
     let (single, _) = best(repeat, || {
         for w in windows {
@@ -154,7 +205,10 @@ fn gen_bench(model: &str, split_name: &str, data: &DataDir, prep: &PrepArgs, rep
         }
         Ok(())
     })?;
-    for (name, d) in [("batched: all windows in one call per step", batched), ("per window: one call per window and step", single)] {
+    for (name, d) in [
+        ("batched: all windows in one call per step", batched),
+        ("per window: one call per window and step", single),
+    ] {
         println!(
             "{:<40} {:>10.4} {:>16.0} {:>7.2}×",
             name,

@@ -61,7 +61,8 @@ pub fn run(c: DataCommand) -> Result<()> {
 fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
     let opts = prep.split_options()?;
     let p = opts.prepare;
-    let sources = split::summarize(&data.data_dir, &p).with_context(|| format!("reading {}", data.data_dir.display()))?;
+    let sources = split::summarize(&data.data_dir, &p)
+        .with_context(|| format!("reading {}", data.data_dir.display()))?;
     println!("data folder: {}", data.data_dir.display());
     println!(
         "windows: {} s ({} samples at dt = {} s), speeds = backward differences of positions\n",
@@ -95,7 +96,16 @@ fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
         );
         println!(
             "{:<26} {:>6} {:>6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>9}",
-            "source", "spans", "eval", "train", "excl.", "short", "eval win", "train win", "eval veh", "train veh"
+            "source",
+            "spans",
+            "eval",
+            "train",
+            "excl.",
+            "short",
+            "eval win",
+            "train win",
+            "eval veh",
+            "train veh"
         );
         for c in &sp.counts {
             println!(
@@ -126,11 +136,23 @@ fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
 }
 
 fn extract(a: &ExtractArgs) -> Result<()> {
-    ensure!(a.vehicles >= 2, "--vehicles must be at least 2 (a leader and a follower)");
-    ensure!(a.min_duration >= 0.0 && a.min_duration.is_finite(), "--min-duration must be a non-negative number of seconds");
-    let size = std::fs::metadata(&a.input).with_context(|| format!("reading {}", a.input.display()))?.len();
+    ensure!(
+        a.vehicles >= 2,
+        "--vehicles must be at least 2 (a leader and a follower)"
+    );
+    ensure!(
+        a.min_duration >= 0.0 && a.min_duration.is_finite(),
+        "--min-duration must be a non-negative number of seconds"
+    );
+    let size = std::fs::metadata(&a.input)
+        .with_context(|| format!("reading {}", a.input.display()))?
+        .len();
     let source = a.source.clone().unwrap_or_else(|| {
-        let name = a.input.file_name().and_then(|n| n.to_str()).unwrap_or("raw");
+        let name = a
+            .input
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("raw");
         let stem = name.trim_end_matches(".gz").trim_end_matches(".csv");
         format!("ngsim_{stem}")
     });
@@ -141,7 +163,13 @@ fn extract(a: &ExtractArgs) -> Result<()> {
         progress::bytes(size, "reading")
     };
     let mut tick = |b: u64| pb.set_position(b);
-    let data = read_ngsim(&a.input, &NgsimOptions { location: a.location.clone() }, Some(&mut tick))?;
+    let data = read_ngsim(
+        &a.input,
+        &NgsimOptions {
+            location: a.location.clone(),
+        },
+        Some(&mut tick),
+    )?;
     pb.finish_and_clear();
     let st = &data.stats;
     println!(
@@ -156,7 +184,10 @@ fn extract(a: &ExtractArgs) -> Result<()> {
     if !st.locations.is_empty() {
         println!("locations in file: {}", st.locations.join(", "));
     }
-    let opts = ExtractOptions { vehicles: a.vehicles, min_duration: Seconds(a.min_duration) };
+    let opts = ExtractOptions {
+        vehicles: a.vehicles,
+        min_duration: Seconds(a.min_duration),
+    };
     let spans = extract_spans(&data, &source, &opts);
     crate::eval::write_atomically(&a.out, |w| Ok(platoon_data::tidy::write_spans(w, &spans)?))?;
     println!(

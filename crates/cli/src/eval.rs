@@ -4,7 +4,9 @@
 use crate::models::{self, DEFAULT_VEHICLE_LENGTH};
 use crate::{DataDir, PrepArgs, plots, progress};
 use anyhow::{Context, Result, bail};
-use platoon_core::{GenerationOptions, Metrics, PlatoonTrajectory, PlatoonWindow, WindowErrors, generate};
+use platoon_core::{
+    GenerationOptions, Metrics, PlatoonTrajectory, PlatoonWindow, WindowErrors, generate,
+};
 use platoon_data::split::{self, SourceCounts};
 use serde::Serialize;
 use std::io::Write;
@@ -95,32 +97,67 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let model = models::load(&a.model)?;
     let opts = a.prep.split_options()?;
     let spin = progress::spinner(&format!("loading split {}", a.split));
-    let split = split::load_split(&a.data.data_dir, &a.split, &opts)
-        .with_context(|| format!("loading split `{}` from {}", a.split, a.data.data_dir.display()))?;
+    let split = split::load_split(&a.data.data_dir, &a.split, &opts).with_context(|| {
+        format!(
+            "loading split `{}` from {}",
+            a.split,
+            a.data.data_dir.display()
+        )
+    })?;
     spin.finish_and_clear();
     let windows = &split.eval;
     if windows.is_empty() {
-        bail!("split `{}` has no evaluation windows in {}", a.split, a.data.data_dir.display());
+        bail!(
+            "split `{}` has no evaluation windows in {}",
+            a.split,
+            a.data.data_dir.display()
+        );
     }
     print_counts(&split.counts);
 
     let total_leaders: usize = windows.iter().map(|w| w.vehicles() - 1).sum();
-    let defaulted: usize = windows.iter().map(|w| w.lengths[..w.vehicles() - 1].iter().filter(|l| l.is_none()).count()).sum();
+    let defaulted: usize = windows
+        .iter()
+        .map(|w| {
+            w.lengths[..w.vehicles() - 1]
+                .iter()
+                .filter(|l| l.is_none())
+                .count()
+        })
+        .sum();
     if defaulted > 0 {
         println!(
             "note: {defaulted} of {total_leaders} leader lengths are unknown in the data; {} uses {} for them \
              (mean length of the EMD-reconstructed I-80 vehicles){}",
             model.name(),
             DEFAULT_VEHICLE_LENGTH,
-            if model.name() == "idm" { "" } else { " — this model does not use lengths" }
+            if model.name() == "idm" {
+                ""
+            } else {
+                " — this model does not use lengths"
+            }
         );
     }
 
-    let generated = generate(model.as_ref(), windows, GenerationOptions { default_length: DEFAULT_VEHICLE_LENGTH })?;
-    let errors: Vec<WindowErrors> = windows.iter().zip(&generated).map(|(w, g)| WindowErrors::new(w, g)).collect();
+    let generated = generate(
+        model.as_ref(),
+        windows,
+        GenerationOptions {
+            default_length: DEFAULT_VEHICLE_LENGTH,
+        },
+    )?;
+    let errors: Vec<WindowErrors> = windows
+        .iter()
+        .zip(&generated)
+        .map(|(w, g)| WindowErrors::new(w, g))
+        .collect();
     let metrics = Metrics::from_errors(&errors);
-    let unflagged: Vec<WindowErrors> =
-        windows.iter().zip(&errors).filter(|(w, _)| w.flags.is_empty()).map(|(_, e)| e.clone()).collect();
+    let unflagged: Vec<WindowErrors> = windows
+        .iter()
+        .zip(&errors)
+        .filter(|(w, _)| w.flags.is_empty())
+        .map(|(_, e)| e.clone())
+        .collect();
     let um = Metrics::from_errors(&unflagged);
 
     let mut sources: Vec<&str> = windows.iter().map(|w| w.id.source.as_str()).collect();
@@ -128,10 +165,19 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let per_source = sources
         .iter()
         .map(|s| {
-            let e: Vec<WindowErrors> =
-                windows.iter().zip(&errors).filter(|(w, _)| w.id.source == *s).map(|(_, e)| e.clone()).collect();
+            let e: Vec<WindowErrors> = windows
+                .iter()
+                .zip(&errors)
+                .filter(|(w, _)| w.id.source == *s)
+                .map(|(_, e)| e.clone())
+                .collect();
             let m = Metrics::from_errors(&e);
-            SourceMetrics { source: s.to_string(), windows: m.windows, mae_m: m.mae_m, mmaae_m: m.mmaae_m }
+            SourceMetrics {
+                source: s.to_string(),
+                windows: m.windows,
+                mae_m: m.mae_m,
+                mmaae_m: m.mmaae_m,
+            }
         })
         .collect();
 
@@ -151,7 +197,11 @@ pub fn run(a: EvalArgs) -> Result<()> {
         window_s: windows[0].duration().get(),
         smoothing_s: a.prep.smooth,
         vehicles_per_window: windows[0].vehicles(),
-        unflagged: Headline { windows: um.windows, mae_m: um.mae_m, mmaae_m: um.mmaae_m },
+        unflagged: Headline {
+            windows: um.windows,
+            mae_m: um.mae_m,
+            mmaae_m: um.mmaae_m,
+        },
         default_length_m: DEFAULT_VEHICLE_LENGTH.get(),
         leader_lengths_defaulted: defaulted,
         leader_lengths_total: total_leaders,
@@ -167,7 +217,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
         writeln!(w)?;
         Ok(())
     })?;
-    write_atomically(&a.out.join("trajectories.csv"), |w| write_trajectories(w, windows, &generated))?;
+    write_atomically(&a.out.join("trajectories.csv"), |w| {
+        write_trajectories(w, windows, &generated)
+    })?;
 
     let label = model.name().to_string();
     plots::cdf(
@@ -180,11 +232,17 @@ pub fn run(a: EvalArgs) -> Result<()> {
         &a.out.join("pmaae_cdf.svg"),
         "Cumulative distribution of PMaAE (eq. 6)",
         "platoon maximum absolute error PMaAE (m)",
-        &[(label.clone(), platoon_core::metrics::sorted(metrics.pmaae_m.clone()))],
+        &[(
+            label.clone(),
+            platoon_core::metrics::sorted(metrics.pmaae_m.clone()),
+        )],
     )?;
     plots::heat_map(
         &a.out.join("heat_map.svg"),
-        &format!("{label}: mean absolute position error over {} windows", metrics.windows),
+        &format!(
+            "{label}: mean absolute position error over {} windows",
+            metrics.windows
+        ),
         &metrics.heat_map_m,
         windows[0].dt.get(),
     )?;
@@ -192,20 +250,45 @@ pub fn run(a: EvalArgs) -> Result<()> {
         Some(id) => windows
             .iter()
             .position(|w| w.id.to_string() == *id)
-            .with_context(|| format!("--plot-window {id}: no such evaluation window (see trajectories.csv)"))?,
+            .with_context(|| {
+                format!("--plot-window {id}: no such evaluation window (see trajectories.csv)")
+            })?,
         None => oscillation_window(windows),
     };
-    plots::trajectories(&a.out.join("trajectories.svg"), &label, &windows[chosen], &generated[chosen])?;
+    plots::trajectories(
+        &a.out.join("trajectories.svg"),
+        &label,
+        &windows[chosen],
+        &generated[chosen],
+    )?;
 
     println!();
-    println!("{:<14} {:>8} {:>9} {:>10}   {}", "model", "windows", "MAE (m)", "MMaAE (m)", "subset");
-    println!("{:<14} {:>8} {:>9.2} {:>10.2}   all {} windows", label, metrics.windows, metrics.mae_m, metrics.mmaae_m, a.split);
-    println!("{:<14} {:>8} {:>9.2} {:>10.2}   without artefact flags", label, um.windows, um.mae_m, um.mmaae_m);
+    println!(
+        "{:<14} {:>8} {:>9} {:>10}   subset",
+        "model", "windows", "MAE (m)", "MMaAE (m)"
+    );
+    println!(
+        "{:<14} {:>8} {:>9.2} {:>10.2}   all {} windows",
+        label, metrics.windows, metrics.mae_m, metrics.mmaae_m, a.split
+    );
+    println!(
+        "{:<14} {:>8} {:>9.2} {:>10.2}   without artefact flags",
+        label, um.windows, um.mae_m, um.mmaae_m
+    );
     if let Some(r) = PAPER_TABLE_IV.iter().find(|r| r.0 == label) {
-        println!("{:<14} {:>8} {:>9.1} {:>10.1}   the paper's Table IV (its data)", format!("{label} (paper)"), 73, r.1, r.2);
+        println!(
+            "{:<14} {:>8} {:>9.1} {:>10.1}   the paper's Table IV (its data)",
+            format!("{label} (paper)"),
+            73,
+            r.1,
+            r.2
+        );
     }
     println!();
-    println!("wrote {}/{{metrics.json, trajectories.csv, ae_cdf.svg, pmaae_cdf.svg, heat_map.svg, trajectories.svg}}", a.out.display());
+    println!(
+        "wrote {}/{{metrics.json, trajectories.csv, ae_cdf.svg, pmaae_cdf.svg, heat_map.svg, trajectories.svg}}",
+        a.out.display()
+    );
     println!("trajectories.svg shows window {}", windows[chosen].id);
     Ok(())
 }
@@ -234,14 +317,27 @@ fn print_counts(counts: &[SourceCounts]) {
 fn oscillation_window(windows: &[PlatoonWindow]) -> usize {
     let range = |w: &PlatoonWindow| {
         let v = &w.v[0];
-        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.get()), hi.max(s.get())));
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+                (lo.min(s.get()), hi.max(s.get()))
+            });
         hi - lo
     };
-    (0..windows.len()).max_by(|&a, &b| range(&windows[a]).total_cmp(&range(&windows[b]))).unwrap_or(0)
+    (0..windows.len())
+        .max_by(|&a, &b| range(&windows[a]).total_cmp(&range(&windows[b])))
+        .unwrap_or(0)
 }
 
-fn write_trajectories(w: &mut dyn Write, windows: &[PlatoonWindow], generated: &[PlatoonTrajectory]) -> Result<()> {
-    writeln!(w, "window,position_in_platoon,vehicle_id,t_s,x_recorded_m,x_generated_m,v_recorded_mps,v_generated_mps")?;
+fn write_trajectories(
+    w: &mut dyn Write,
+    windows: &[PlatoonWindow],
+    generated: &[PlatoonTrajectory],
+) -> Result<()> {
+    writeln!(
+        w,
+        "window,position_in_platoon,vehicle_id,t_s,x_recorded_m,x_generated_m,v_recorded_mps,v_generated_mps"
+    )?;
     for (win, g) in windows.iter().zip(generated) {
         for i in 0..win.vehicles() {
             for k in 0..win.samples() {
@@ -266,14 +362,19 @@ fn write_trajectories(w: &mut dyn Write, windows: &[PlatoonWindow], generated: &
 /// Writes `path` through a temporary file in the same folder and renames it into place, so that a
 /// failed run never leaves a half-written output behind.
 pub fn write_atomically(path: &Path, f: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
-    let tmp = path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
-    let file = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    let file =
+        std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
     let mut w = std::io::BufWriter::new(file);
     f(&mut w).with_context(|| format!("writing {}", tmp.display()))?;
     w.into_inner()
         .map_err(|e| e.into_error())
         .and_then(|f| f.sync_all())
         .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
     Ok(())
 }

@@ -73,11 +73,17 @@ impl PrepArgs {
     /// The split options these flags describe, validated.
     pub fn split_options(&self) -> anyhow::Result<platoon_data::split::SplitOptions> {
         use platoon_core::Seconds;
-        anyhow::ensure!(self.dt > 0.0 && self.dt.is_finite(), "--dt must be a positive number of seconds");
+        anyhow::ensure!(
+            self.dt > 0.0 && self.dt.is_finite(),
+            "--dt must be a positive number of seconds"
+        );
         anyhow::ensure!(self.window >= self.dt, "--window must be at least --dt");
         anyhow::ensure!(self.train_stride > 0.0, "--train-stride must be positive");
         if let Some(s) = self.smooth {
-            anyhow::ensure!(s > 0.0 && s.is_finite(), "--smooth must be a positive number of seconds");
+            anyhow::ensure!(
+                s > 0.0 && s.is_finite(),
+                "--smooth must be a positive number of seconds"
+            );
         }
         let samples = (self.window / self.dt).round() as usize + 1;
         Ok(platoon_data::split::SplitOptions {
@@ -96,7 +102,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).init();
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .init();
     let result = match cli.command {
         Command::Data(c) => data_cmd::run(c),
         Command::Eval(a) => eval::run(a),

@@ -15,6 +15,9 @@ pub const MODEL_NAMES: &[&str] = &["idm"];
 pub fn load(spec: &str) -> Result<Box<dyn CarFollowingModel>> {
     match spec {
         "idm" => Ok(Box::new(Idm::paper())),
-        other => bail!("unknown model `{other}` (known: {})", MODEL_NAMES.join(", ")),
+        other => bail!(
+            "unknown model `{other}` (known: {})",
+            MODEL_NAMES.join(", ")
+        ),
     }
 }

@@ -25,7 +25,11 @@ pub const PALETTE: [RGBColor; 7] = [
 
 /// Empirical cumulative distributions of several *sorted* samples, one line each.
 pub fn cdf(path: &Path, title: &str, x_label: &str, series: &[(String, Vec<f64>)]) -> Result<()> {
-    let xmax = series.iter().filter_map(|(_, s)| s.last().copied()).fold(1.0f64, f64::max) * 1.02;
+    let xmax = series
+        .iter()
+        .filter_map(|(_, s)| s.last().copied())
+        .fold(1.0f64, f64::max)
+        * 1.02;
     let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
@@ -50,7 +54,10 @@ pub fn cdf(path: &Path, title: &str, x_label: &str, series: &[(String, Vec<f64>)
         // A step function, thinned to at most ~2000 points so large samples stay light.
         let every = (s.len() / 2000).max(1);
         let pts = std::iter::once((0.0, 0.0)).chain(
-            s.iter().enumerate().filter(|(k, _)| k % every == 0 || *k + 1 == s.len()).map(|(k, &x)| (x, (k + 1) as f64 / n)),
+            s.iter()
+                .enumerate()
+                .filter(|(k, _)| k % every == 0 || *k + 1 == s.len())
+                .map(|(k, &x)| (x, (k + 1) as f64 / n)),
         );
         chart
             .draw_series(LineSeries::new(pts, c.stroke_width(3)))
@@ -71,8 +78,13 @@ pub fn cdf(path: &Path, title: &str, x_label: &str, series: &[(String, Vec<f64>)
 
 /// Viridis-like colour map on [0, 1] (five anchor colours of matplotlib's viridis, interpolated).
 fn viridis(t: f64) -> RGBColor {
-    const A: [(f64, f64, f64); 5] =
-        [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    const A: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
     let t = t.clamp(0.0, 1.0) * 4.0;
     let i = (t.floor() as usize).min(3);
     let f = t - i as f64;
@@ -115,7 +127,10 @@ pub fn heat_map(path: &Path, title: &str, heat: &[Vec<f64>], dt: f64) -> Result<
             row.iter().enumerate().map(move |(c, &v)| {
                 let y = r as f64 + 2.0;
                 let x0 = c as f64 * dt;
-                Rectangle::new([(x0, y - 0.5), (x0 + dt, y + 0.5)], viridis(v / vmax).filled())
+                Rectangle::new(
+                    [(x0, y - 0.5), (x0 + dt, y + 0.5)],
+                    viridis(v / vmax).filled(),
+                )
             })
         }))
         .map_err(err)?;
@@ -137,7 +152,10 @@ pub fn heat_map(path: &Path, title: &str, heat: &[Vec<f64>], dt: f64) -> Result<
         .map_err(err)?;
     let steps = 100;
     cb.draw_series((0..steps).map(|k| {
-        let (a, b) = (k as f64 / steps as f64 * vmax, (k + 1) as f64 / steps as f64 * vmax);
+        let (a, b) = (
+            k as f64 / steps as f64 * vmax,
+            (k + 1) as f64 / steps as f64 * vmax,
+        );
         Rectangle::new([(0.0, a), (1.0, b)], viridis((a + b) / 2.0 / vmax).filled())
     }))
     .map_err(err)?;
@@ -145,16 +163,29 @@ pub fn heat_map(path: &Path, title: &str, heat: &[Vec<f64>], dt: f64) -> Result<
 }
 
 /// Recorded (solid) and generated (dashed) positions of every vehicle of one window.
-pub fn trajectories(path: &Path, model: &str, rec: &PlatoonWindow, gen_: &PlatoonTrajectory) -> Result<()> {
-    let t: Vec<f64> = (0..rec.samples()).map(|k| k as f64 * rec.dt.get()).collect();
+pub fn trajectories(
+    path: &Path,
+    model: &str,
+    rec: &PlatoonWindow,
+    gen_: &PlatoonTrajectory,
+) -> Result<()> {
+    let t: Vec<f64> = (0..rec.samples())
+        .map(|k| k as f64 * rec.dt.get())
+        .collect();
     let all = rec.x.iter().chain(&gen_.x).flatten().map(|m| m.get());
-    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)));
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+        (l.min(x), h.max(x))
+    });
     let pad = (hi - lo).max(1.0) * 0.04;
     let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("{model}: window {} (t0 = {:.1} s), recorded — vs generated - -", rec.id, rec.t0.get()),
+            format!(
+                "{model}: window {} (t0 = {:.1} s), recorded — vs generated - -",
+                rec.id,
+                rec.t0.get()
+            ),
             ("sans-serif", 20),
         )
         .margin(16)
@@ -173,9 +204,16 @@ pub fn trajectories(path: &Path, model: &str, rec: &PlatoonWindow, gen_: &Platoo
         .map_err(err)?;
     for i in 0..rec.vehicles() {
         let c = PALETTE[i % PALETTE.len()];
-        let name = if i == 0 { format!("1 (leader, id {})", rec.vehicle_ids[0]) } else { format!("{} (id {})", i + 1, rec.vehicle_ids[i]) };
+        let name = if i == 0 {
+            format!("1 (leader, id {})", rec.vehicle_ids[0])
+        } else {
+            format!("{} (id {})", i + 1, rec.vehicle_ids[i])
+        };
         chart
-            .draw_series(LineSeries::new(t.iter().copied().zip(rec.x[i].iter().map(|m| m.get())), c.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                t.iter().copied().zip(rec.x[i].iter().map(|m| m.get())),
+                c.stroke_width(2),
+            ))
             .map_err(err)?
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));

@@ -46,7 +46,10 @@ impl std::fmt::Display for GenerateError {
                 "the model was trained at dt = {model} s but the windows are sampled at dt = {data} s"
             ),
             Self::ShapeMismatch { window } => {
-                write!(f, "window {window} has a different number of vehicles or samples than the first")
+                write!(
+                    f,
+                    "window {window} has a different number of vehicles or samples than the first"
+                )
             }
         }
     }
@@ -67,12 +70,17 @@ pub fn generate(
     let (n_veh, n_samp, dt) = (first.vehicles(), first.samples(), first.dt);
     for w in windows {
         if w.vehicles() != n_veh || w.samples() != n_samp {
-            return Err(GenerateError::ShapeMismatch { window: w.id.to_string() });
+            return Err(GenerateError::ShapeMismatch {
+                window: w.id.to_string(),
+            });
         }
         if let Some(mdt) = model.dt()
             && (mdt.get() - w.dt.get()).abs() > 1e-9
         {
-            return Err(GenerateError::DtMismatch { model: mdt.get(), data: w.dt.get() });
+            return Err(GenerateError::DtMismatch {
+                model: mdt.get(),
+                data: w.dt.get(),
+            });
         }
     }
 
@@ -81,10 +89,22 @@ pub fn generate(
         .iter()
         .map(|w| PlatoonTrajectory {
             x: (0..n_veh)
-                .map(|i| if i == 0 { w.x[0].clone() } else { vec![w.x[i][0]; n_samp] })
+                .map(|i| {
+                    if i == 0 {
+                        w.x[0].clone()
+                    } else {
+                        vec![w.x[i][0]; n_samp]
+                    }
+                })
                 .collect(),
             v: (0..n_veh)
-                .map(|i| if i == 0 { w.v[0].clone() } else { vec![w.v[i][0]; n_samp] })
+                .map(|i| {
+                    if i == 0 {
+                        w.v[0].clone()
+                    } else {
+                        vec![w.v[i][0]; n_samp]
+                    }
+                })
                 .collect(),
         })
         .collect();
@@ -115,7 +135,14 @@ pub fn generate(
         for (wi, tr) in out.iter_mut().enumerate() {
             for i in 1..n_veh {
                 let a = accel[wi * followers + i - 1];
-                let s = euler_step(VehicleState { x: tr.x[i][k], v: tr.v[i][k] }, a, dt);
+                let s = euler_step(
+                    VehicleState {
+                        x: tr.x[i][k],
+                        v: tr.v[i][k],
+                    },
+                    a,
+                    dt,
+                );
                 tr.x[i][k + 1] = s.x;
                 tr.v[i][k + 1] = s.v;
             }
@@ -142,7 +169,12 @@ mod tests {
         fn state_len(&self) -> usize {
             1
         }
-        fn step(&self, inputs: &[FollowerInput], state: &mut [f32], accel: &mut [MetresPerSecondSquared]) {
+        fn step(
+            &self,
+            inputs: &[FollowerInput],
+            state: &mut [f32],
+            accel: &mut [MetresPerSecondSquared],
+        ) {
             assert_eq!(state.len(), inputs.len());
             for (s, a) in state.iter_mut().zip(accel.iter_mut()) {
                 *s += 1.0; // counts the steps each vehicle has seen
@@ -158,10 +190,18 @@ mod tests {
         ];
         let v = vec![
             vec![MetresPerSecond(10.0); 3],
-            vec![MetresPerSecond(4.0), MetresPerSecond(99.0), MetresPerSecond(99.0)],
+            vec![
+                MetresPerSecond(4.0),
+                MetresPerSecond(99.0),
+                MetresPerSecond(99.0),
+            ],
         ];
         PlatoonWindow {
-            id: WindowId { source: "s".into(), span: 0, start: 0 },
+            id: WindowId {
+                source: "s".into(),
+                span: 0,
+                start: 0,
+            },
             vehicle_ids: vec!["1".into(), "2".into()],
             lengths: vec![None, None],
             lane: None,
@@ -177,17 +217,42 @@ mod tests {
     /// follower samples after 0 (99) are never read; the leader is copied.
     #[test]
     fn follower_integrates_from_its_own_state() {
-        let out = generate(&Constant(2.0), &[window(0.5)], GenerationOptions { default_length: Metres(5.0) })
-            .unwrap();
+        let out = generate(
+            &Constant(2.0),
+            &[window(0.5)],
+            GenerationOptions {
+                default_length: Metres(5.0),
+            },
+        )
+        .unwrap();
         assert_eq!(out[0].x[1], vec![Metres(10.0), Metres(12.5), Metres(15.5)]);
-        assert_eq!(out[0].v[1], vec![MetresPerSecond(4.0), MetresPerSecond(5.0), MetresPerSecond(6.0)]);
+        assert_eq!(
+            out[0].v[1],
+            vec![
+                MetresPerSecond(4.0),
+                MetresPerSecond(5.0),
+                MetresPerSecond(6.0)
+            ]
+        );
         assert_eq!(out[0].x[0], window(0.5).x[0]);
     }
 
     #[test]
     fn refuses_other_dt() {
-        let err = generate(&Constant(0.0), &[window(0.1)], GenerationOptions { default_length: Metres(5.0) })
-            .unwrap_err();
-        assert_eq!(err, GenerateError::DtMismatch { model: 0.5, data: 0.1 });
+        let err = generate(
+            &Constant(0.0),
+            &[window(0.1)],
+            GenerationOptions {
+                default_length: Metres(5.0),
+            },
+        )
+        .unwrap_err();
+        assert_eq!(
+            err,
+            GenerateError::DtMismatch {
+                model: 0.5,
+                data: 0.1
+            }
+        );
     }
 }

@@ -66,7 +66,9 @@ pub struct Idm {
 impl Idm {
     /// IDM with the paper's parameters.
     pub fn paper() -> Self {
-        Self { params: IdmParams::PAPER }
+        Self {
+            params: IdmParams::PAPER,
+        }
     }
 
     /// The IDM acceleration for one follower.
@@ -75,8 +77,9 @@ impl Idm {
         let v = input.speed.get();
         let approach = v - input.leader_speed.get();
         let s_star = p.min_gap.get()
-            + (v * p.time_headway.get() + v * approach / (2.0 * (p.accel.get() * p.decel.get()).sqrt()))
-                .max(0.0);
+            + (v * p.time_headway.get()
+                + v * approach / (2.0 * (p.accel.get() * p.decel.get()).sqrt()))
+            .max(0.0);
         let s = input.gap().max(MIN_GAP).get();
         let free = (v / p.desired_speed.get()).powf(p.delta);
         MetresPerSecondSquared(p.accel.get() * (1.0 - free - (s_star / s).powi(2)))
@@ -93,7 +96,12 @@ impl CarFollowingModel for Idm {
     fn state_len(&self) -> usize {
         0
     }
-    fn step(&self, inputs: &[FollowerInput], state: &mut [f32], accel: &mut [MetresPerSecondSquared]) {
+    fn step(
+        &self,
+        inputs: &[FollowerInput],
+        state: &mut [f32],
+        accel: &mut [MetresPerSecondSquared],
+    ) {
         assert_eq!(inputs.len(), accel.len(), "inputs and accel lengths differ");
         assert!(state.is_empty(), "IDM carries no state");
         for (a, input) in accel.iter_mut().zip(inputs) {

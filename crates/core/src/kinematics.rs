@@ -37,21 +37,39 @@ mod tests {
     #[test]
     fn euler_integrates_new_speed() {
         let s = euler_step(
-            VehicleState { x: Metres(10.0), v: MetresPerSecond(2.0) },
+            VehicleState {
+                x: Metres(10.0),
+                v: MetresPerSecond(2.0),
+            },
             MetresPerSecondSquared(1.0),
             Seconds(0.5),
         );
-        assert_eq!(s, VehicleState { x: Metres(11.25), v: MetresPerSecond(2.5) });
+        assert_eq!(
+            s,
+            VehicleState {
+                x: Metres(11.25),
+                v: MetresPerSecond(2.5)
+            }
+        );
     }
 
     /// v = 1, a = −4, dt = 0.5 → v' = max(0, −1) = 0 and the vehicle stays put.
     #[test]
     fn speed_never_negative() {
         let s = euler_step(
-            VehicleState { x: Metres(3.0), v: MetresPerSecond(1.0) },
+            VehicleState {
+                x: Metres(3.0),
+                v: MetresPerSecond(1.0),
+            },
             MetresPerSecondSquared(-4.0),
             Seconds(0.5),
         );
-        assert_eq!(s, VehicleState { x: Metres(3.0), v: MetresPerSecond(0.0) });
+        assert_eq!(
+            s,
+            VehicleState {
+                x: Metres(3.0),
+                v: MetresPerSecond(0.0)
+            }
+        );
     }
 }

@@ -33,7 +33,11 @@ impl WindowErrors {
         assert_eq!(recorded.x.len(), generated.x.len(), "vehicle counts differ");
         let ae = (1..recorded.vehicles())
             .map(|i| {
-                assert_eq!(recorded.x[i].len(), generated.x[i].len(), "sample counts differ");
+                assert_eq!(
+                    recorded.x[i].len(),
+                    generated.x[i].len(),
+                    "sample counts differ"
+                );
                 (1..recorded.samples())
                     .map(|t| (recorded.x[i][t] - generated.x[i][t]).abs().get())
                     .collect()
@@ -100,7 +104,12 @@ impl Quantiles {
                 sorted[((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1]
             }
         };
-        Self { p50: q(0.5), p90: q(0.9), p99: q(0.99), max: q(1.0) }
+        Self {
+            p50: q(0.5),
+            p90: q(0.9),
+            p99: q(0.99),
+            max: q(1.0),
+        }
     }
 }
 
@@ -117,8 +126,16 @@ impl Metrics {
         let n = errors.len();
         let window_mae_m: Vec<f64> = errors.iter().map(WindowErrors::mae).collect();
         let pmaae_m: Vec<f64> = errors.iter().map(WindowErrors::pmaae).collect();
-        let mean = |v: &[f64]| if v.is_empty() { 0.0 } else { v.iter().sum::<f64>() / v.len() as f64 };
-        let (fol, steps) = errors.first().map_or((0, 0), |e| (e.ae.len(), e.ae.first().map_or(0, Vec::len)));
+        let mean = |v: &[f64]| {
+            if v.is_empty() {
+                0.0
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            }
+        };
+        let (fol, steps) = errors
+            .first()
+            .map_or((0, 0), |e| (e.ae.len(), e.ae.first().map_or(0, Vec::len)));
         let mut heat = vec![vec![0.0; steps]; fol];
         for e in errors {
             for (row, erow) in heat.iter_mut().zip(&e.ae) {
@@ -128,7 +145,12 @@ impl Metrics {
             }
         }
         let follower_mae_m = heat.iter().map(|r| mean(r)).collect();
-        let all_ae = sorted(errors.iter().flat_map(|e| e.ae.iter().flatten().copied()).collect());
+        let all_ae = sorted(
+            errors
+                .iter()
+                .flat_map(|e| e.ae.iter().flatten().copied())
+                .collect(),
+        );
         Self {
             windows: n,
             mae_m: mean(&window_mae_m),
@@ -144,7 +166,12 @@ impl Metrics {
 
     /// Every AE value, sorted, for a cumulative distribution plot.
     pub fn ae_sorted(errors: &[WindowErrors]) -> Vec<f64> {
-        sorted(errors.iter().flat_map(|e| e.ae.iter().flatten().copied()).collect())
+        sorted(
+            errors
+                .iter()
+                .flat_map(|e| e.ae.iter().flatten().copied())
+                .collect(),
+        )
     }
 }
 
@@ -156,21 +183,33 @@ mod tests {
 
     fn rec(x: Vec<Vec<f64>>) -> PlatoonWindow {
         PlatoonWindow {
-            id: WindowId { source: "s".into(), span: 0, start: 0 },
+            id: WindowId {
+                source: "s".into(),
+                span: 0,
+                start: 0,
+            },
             vehicle_ids: (0..x.len()).map(|i| i.to_string()).collect(),
             lengths: vec![None; x.len()],
             lane: None,
             t0: Seconds(0.0),
             dt: Seconds(0.5),
-            v: x.iter().map(|r| vec![MetresPerSecond(0.0); r.len()]).collect(),
-            x: x.into_iter().map(|r| r.into_iter().map(Metres).collect()).collect(),
+            v: x.iter()
+                .map(|r| vec![MetresPerSecond(0.0); r.len()])
+                .collect(),
+            x: x.into_iter()
+                .map(|r| r.into_iter().map(Metres).collect())
+                .collect(),
             flags: vec![],
         }
     }
     fn traj(x: Vec<Vec<f64>>) -> PlatoonTrajectory {
         PlatoonTrajectory {
-            v: x.iter().map(|r| vec![MetresPerSecond(0.0); r.len()]).collect(),
-            x: x.into_iter().map(|r| r.into_iter().map(Metres).collect()).collect(),
+            v: x.iter()
+                .map(|r| vec![MetresPerSecond(0.0); r.len()])
+                .collect(),
+            x: x.into_iter()
+                .map(|r| r.into_iter().map(Metres).collect())
+                .collect(),
         }
     }
 
@@ -182,10 +221,26 @@ mod tests {
     /// MAE = (1.5 + 0.25)/2 = 0.875; MMaAE = (3 + 1)/2 = 2.
     #[test]
     fn hand_computed_example() {
-        let ra = rec(vec![vec![10.0, 11.0, 12.0], vec![5.0, 2.0, 4.0], vec![0.0, 1.0, 2.0]]);
-        let ga = traj(vec![vec![99.0, 99.0, 99.0], vec![5.0, 3.0, 4.0], vec![7.0, 3.0, 5.0]]);
-        let rb = rec(vec![vec![10.0, 11.0, 12.0], vec![5.0, 6.0, 7.0], vec![0.0, 1.0, 2.0]]);
-        let gb = traj(vec![vec![10.0, 11.0, 12.0], vec![5.0, 6.0, 7.0], vec![0.0, 1.0, 3.0]]);
+        let ra = rec(vec![
+            vec![10.0, 11.0, 12.0],
+            vec![5.0, 2.0, 4.0],
+            vec![0.0, 1.0, 2.0],
+        ]);
+        let ga = traj(vec![
+            vec![99.0, 99.0, 99.0],
+            vec![5.0, 3.0, 4.0],
+            vec![7.0, 3.0, 5.0],
+        ]);
+        let rb = rec(vec![
+            vec![10.0, 11.0, 12.0],
+            vec![5.0, 6.0, 7.0],
+            vec![0.0, 1.0, 2.0],
+        ]);
+        let gb = traj(vec![
+            vec![10.0, 11.0, 12.0],
+            vec![5.0, 6.0, 7.0],
+            vec![0.0, 1.0, 3.0],
+        ]);
         let errs = [WindowErrors::new(&ra, &ga), WindowErrors::new(&rb, &gb)];
         assert_eq!(errs[0].ae, vec![vec![1.0, 0.0], vec![2.0, 3.0]]);
         let m = Metrics::from_errors(&errs);
@@ -197,7 +252,10 @@ mod tests {
         assert_eq!(m.heat_map_m, vec![vec![0.5, 0.0], vec![1.0, 2.0]]);
         assert_eq!(m.follower_mae_m, vec![0.25, 1.5]);
         assert_eq!(m.ae_quantiles_m.max, 3.0);
-        assert_eq!(Metrics::ae_sorted(&errs), vec![0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 2.0, 3.0]);
+        assert_eq!(
+            Metrics::ae_sorted(&errs),
+            vec![0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 2.0, 3.0]
+        );
     }
 
     #[test]

@@ -58,5 +58,10 @@ pub trait CarFollowingModel: Send + Sync {
     ///
     /// # Panics
     /// When the slice lengths disagree; that is a caller bug, not bad data.
-    fn step(&self, inputs: &[FollowerInput], state: &mut [f32], accel: &mut [MetresPerSecondSquared]);
+    fn step(
+        &self,
+        inputs: &[FollowerInput],
+        state: &mut [f32],
+        accel: &mut [MetresPerSecondSquared],
+    );
 }

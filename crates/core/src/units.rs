@@ -187,7 +187,10 @@ mod tests {
         let v = Metres(10.0) / Seconds(2.0);
         assert_eq!(v, MetresPerSecond(5.0));
         assert_eq!(v * Seconds(0.5), Metres(2.5));
-        assert_eq!(MetresPerSecondSquared(2.0) * Seconds(0.5), MetresPerSecond(1.0));
+        assert_eq!(
+            MetresPerSecondSquared(2.0) * Seconds(0.5),
+            MetresPerSecond(1.0)
+        );
         assert_eq!(format!("{:.1}", Metres(1.25)), "1.2 m");
     }
 }

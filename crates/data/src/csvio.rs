@@ -13,7 +13,10 @@ use std::path::{Path, PathBuf};
 /// Opens a file for reading, decompressing it when it starts with the gzip magic bytes (whatever
 /// its extension says).
 pub fn open(path: &Path) -> Result<Box<dyn Read + Send>> {
-    let io = |source| DataError::Io { path: path.to_path_buf(), source };
+    let io = |source| DataError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut buf = BufReader::with_capacity(1 << 16, File::open(path).map_err(io)?);
     let gz = buf.fill_buf().map_err(io)?.starts_with(&[0x1f, 0x8b]);
     Ok(if gz {
@@ -88,7 +91,11 @@ impl CsvFile {
                 Ok(true) => {
                     self.line = rec.position().map_or(self.line + 1, |p| p.line());
                     // Skip blank lines (a trailing newline pair is common in hand-edited files).
-                    if rec.len() == 1 && rec.get(0).is_some_and(|f| f.iter().all(u8::is_ascii_whitespace)) {
+                    if rec.len() == 1
+                        && rec
+                            .get(0)
+                            .is_some_and(|f| f.iter().all(u8::is_ascii_whitespace))
+                    {
                         continue;
                     }
                     return Ok(true);
@@ -96,7 +103,10 @@ impl CsvFile {
                 Err(e) => {
                     let line = e.position().map_or(self.line + 1, |p| p.line());
                     return Err(match e.into_kind() {
-                        csv::ErrorKind::Io(source) => DataError::Io { path: self.path.clone(), source },
+                        csv::ErrorKind::Io(source) => DataError::Io {
+                            path: self.path.clone(),
+                            source,
+                        },
                         other => DataError::Inconsistent {
                             path: self.path.clone(),
                             line,
@@ -110,21 +120,24 @@ impl CsvFile {
 
     /// Index of the column named `name` (ASCII case-insensitive, surrounding spaces ignored).
     pub fn column(&self, name: &str) -> Result<usize> {
-        self.find_column(name).ok_or_else(|| DataError::MissingColumn {
-            path: self.path.clone(),
-            column: name.to_string(),
-            found: self
-                .header
-                .iter()
-                .map(|f| String::from_utf8_lossy(f).into_owned())
-                .collect::<Vec<_>>()
-                .join(","),
-        })
+        self.find_column(name)
+            .ok_or_else(|| DataError::MissingColumn {
+                path: self.path.clone(),
+                column: name.to_string(),
+                found: self
+                    .header
+                    .iter()
+                    .map(|f| String::from_utf8_lossy(f).into_owned())
+                    .collect::<Vec<_>>()
+                    .join(","),
+            })
     }
 
     /// Like [`CsvFile::column`] but `None` when absent.
     pub fn find_column(&self, name: &str) -> Option<usize> {
-        self.header.iter().position(|h| h.trim_ascii().eq_ignore_ascii_case(name.as_bytes()))
+        self.header
+            .iter()
+            .position(|h| h.trim_ascii().eq_ignore_ascii_case(name.as_bytes()))
     }
 
     /// Advances to the next record; `false` at the end of the file.
@@ -168,35 +181,56 @@ impl CsvFile {
 
     /// An error about the current record as a whole.
     pub fn record_error(&self, message: impl Into<String>) -> DataError {
-        DataError::Inconsistent { path: self.path.clone(), line: self.line, message: message.into() }
+        DataError::Inconsistent {
+            path: self.path.clone(),
+            line: self.line,
+            message: message.into(),
+        }
     }
 
     /// Field `col` as a finite `f64`.
     pub fn f64(&self, col: usize) -> Result<f64> {
         let raw = self.raw(col);
-        let parsed = std::str::from_utf8(raw).ok().and_then(|s| s.parse::<f64>().ok());
+        let parsed = std::str::from_utf8(raw)
+            .ok()
+            .and_then(|s| s.parse::<f64>().ok());
         match parsed {
             Some(v) if v.is_finite() => Ok(v),
-            Some(_) => Err(self.field_error(col, format!("`{}` is not a finite number", show(raw)))),
+            Some(_) => {
+                Err(self.field_error(col, format!("`{}` is not a finite number", show(raw))))
+            }
             None => Err(self.field_error(col, format!("`{}` is not a number", show(raw)))),
         }
     }
 
     /// Field `col` as a finite `f64`, or `None` when empty.
     pub fn opt_f64(&self, col: usize) -> Result<Option<f64>> {
-        if self.raw(col).is_empty() { Ok(None) } else { self.f64(col).map(Some) }
+        if self.raw(col).is_empty() {
+            Ok(None)
+        } else {
+            self.f64(col).map(Some)
+        }
     }
 
     /// Field `col` as an unsigned integer. NGSIM exports sometimes write integers as `12.0`; an
     /// integral float is accepted, a fractional one is an error.
     pub fn u64(&self, col: usize) -> Result<u64> {
         let raw = self.raw(col);
-        if let Some(v) = std::str::from_utf8(raw).ok().and_then(|s| s.parse::<u64>().ok()) {
+        if let Some(v) = std::str::from_utf8(raw)
+            .ok()
+            .and_then(|s| s.parse::<u64>().ok())
+        {
             return Ok(v);
         }
-        match std::str::from_utf8(raw).ok().and_then(|s| s.parse::<f64>().ok()) {
+        match std::str::from_utf8(raw)
+            .ok()
+            .and_then(|s| s.parse::<f64>().ok())
+        {
             Some(v) if v >= 0.0 && v.fract() == 0.0 && v < 2f64.powi(53) => Ok(v as u64),
-            _ => Err(self.field_error(col, format!("`{}` is not a non-negative integer", show(raw)))),
+            _ => Err(self.field_error(
+                col,
+                format!("`{}` is not a non-negative integer", show(raw)),
+            )),
         }
     }
 
@@ -208,5 +242,9 @@ impl CsvFile {
 
 fn show(raw: &[u8]) -> String {
     let s = String::from_utf8_lossy(raw);
-    if s.len() > 40 { format!("{}…", &s[..s.floor_char_boundary(40)]) } else { s.into_owned() }
+    if s.len() > 40 {
+        format!("{}…", &s[..s.floor_char_boundary(40)])
+    } else {
+        s.into_owned()
+    }
 }

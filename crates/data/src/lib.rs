@@ -27,5 +27,6 @@ use std::path::PathBuf;
 
 /// The data folder: `$PLATOON_DATA_DIR`, or `../shared/data` relative to the working directory.
 pub fn default_data_dir() -> PathBuf {
-    std::env::var_os("PLATOON_DATA_DIR").map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from)
+    std::env::var_os("PLATOON_DATA_DIR")
+        .map_or_else(|| PathBuf::from("../shared/data"), PathBuf::from)
 }

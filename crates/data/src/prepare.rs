@@ -56,7 +56,11 @@ pub struct PrepareOptions {
 
 impl Default for PrepareOptions {
     fn default() -> Self {
-        Self { dt: Seconds(0.5), window_samples: 41, smoothing: None }
+        Self {
+            dt: Seconds(0.5),
+            window_samples: 41,
+            smoothing: None,
+        }
     }
 }
 
@@ -117,19 +121,33 @@ pub fn resample(span: &Span, opts: &PrepareOptions) -> Result<Resampled, Prepare
     for w in span.t.windows(2) {
         let gap = (w[1] - w[0]).get();
         if (gap - native).abs() > 1e-3 * native.max(1e-9) + 1e-6 {
-            return Err(PrepareError::Uneven { span: name, gap, at: w[0].get() });
+            return Err(PrepareError::Uneven {
+                span: name,
+                gap,
+                at: w[0].get(),
+            });
         }
     }
     let ratio = opts.dt.get() / native;
     let step = ratio.round() as usize;
     if step == 0 || (ratio - step as f64).abs() > 1e-6 {
-        return Err(PrepareError::Rate { span: name, dt: opts.dt.get(), native });
+        return Err(PrepareError::Rate {
+            span: name,
+            dt: opts.dt.get(),
+            native,
+        });
     }
-    let half = opts.smoothing.map_or(0, |w| ((w.get() / native) / 2.0).floor() as usize);
+    let half = opts
+        .smoothing
+        .map_or(0, |w| ((w.get() / native) / 2.0).floor() as usize);
     let mut x = Vec::with_capacity(span.vehicles.len());
     let mut v = Vec::with_capacity(span.vehicles.len());
     for veh in &span.vehicles {
-        let pos: Vec<Metres> = if half > 0 { moving_average(&veh.x, half) } else { veh.x.clone() };
+        let pos: Vec<Metres> = if half > 0 {
+            moving_average(&veh.x, half)
+        } else {
+            veh.x.clone()
+        };
         let xs: Vec<Metres> = pos.iter().copied().step_by(step).collect();
         let mut vs = Vec::with_capacity(xs.len());
         vs.push(veh.v.first().copied().unwrap_or_default());
@@ -137,7 +155,12 @@ pub fn resample(span: &Span, opts: &PrepareOptions) -> Result<Resampled, Prepare
         x.push(xs);
         v.push(vs);
     }
-    Ok(Resampled { t0: span.t.first().copied().unwrap_or_default(), dt: opts.dt, x, v })
+    Ok(Resampled {
+        t0: span.t.first().copied().unwrap_or_default(),
+        dt: opts.dt,
+        x,
+        v,
+    })
 }
 
 /// Centred moving average over `2·half + 1` samples, the window shrunk symmetrically at the ends
@@ -155,17 +178,27 @@ fn moving_average(x: &[Metres], half: usize) -> Vec<Metres> {
 
 /// Cuts windows of `opts.window_samples` from a resampled span, starting at sample 1 and then
 /// every `stride` samples.
-pub fn windows(span: &Span, r: &Resampled, opts: &PrepareOptions, stride: usize) -> Vec<PlatoonWindow> {
+pub fn windows(
+    span: &Span,
+    r: &Resampled,
+    opts: &PrepareOptions,
+    stride: usize,
+) -> Vec<PlatoonWindow> {
     let n = r.x.first().map_or(0, Vec::len);
     let len = opts.window_samples;
     let mut out = Vec::new();
     let mut start = 1;
     while start + len <= n {
         let x: Vec<Vec<Metres>> = r.x.iter().map(|s| s[start..start + len].to_vec()).collect();
-        let v: Vec<Vec<MetresPerSecond>> = r.v.iter().map(|s| s[start..start + len].to_vec()).collect();
+        let v: Vec<Vec<MetresPerSecond>> =
+            r.v.iter().map(|s| s[start..start + len].to_vec()).collect();
         let flags = flags(&x, &v, r.dt);
         out.push(PlatoonWindow {
-            id: WindowId { source: span.source.clone(), span: span.platoon_id, start },
+            id: WindowId {
+                source: span.source.clone(),
+                span: span.platoon_id,
+                start,
+            },
             vehicle_ids: span.vehicle_ids(),
             lengths: span.vehicles.iter().map(|v| v.length).collect(),
             lane: span.lane,
@@ -183,11 +216,18 @@ pub fn windows(span: &Span, r: &Resampled, opts: &PrepareOptions, stride: usize)
 /// The artefact flags of a window (see the module doc).
 pub fn flags(x: &[Vec<Metres>], v: &[Vec<MetresPerSecond>], dt: Seconds) -> Vec<String> {
     let mut f = Vec::new();
-    let close = x.windows(2).any(|p| p[0].iter().zip(&p[1]).any(|(l, fo)| *l - *fo < MIN_PLAUSIBLE_SPACING));
+    let close = x.windows(2).any(|p| {
+        p[0].iter()
+            .zip(&p[1])
+            .any(|(l, fo)| *l - *fo < MIN_PLAUSIBLE_SPACING)
+    });
     if close {
         f.push(format!("spacing<{}m", MIN_PLAUSIBLE_SPACING.get()));
     }
-    let jump = v.iter().any(|s| s.windows(2).any(|w| ((w[1] - w[0]) / dt).get().abs() > MAX_PLAUSIBLE_ACCEL));
+    let jump = v.iter().any(|s| {
+        s.windows(2)
+            .any(|w| ((w[1] - w[0]) / dt).get().abs() > MAX_PLAUSIBLE_ACCEL)
+    });
     if jump {
         f.push(format!("|a|>{MAX_PLAUSIBLE_ACCEL}"));
     }
@@ -250,7 +290,9 @@ mod tests {
     /// resampled speeds reproduces every resampled position of a real-looking noisy trajectory.
     #[test]
     fn euler_reproduces_positions() {
-        let xs: Vec<f64> = (0..=300).map(|k| 3.0 * k as f64 * 0.1 + 0.3 * (k as f64 * 0.37).sin()).collect();
+        let xs: Vec<f64> = (0..=300)
+            .map(|k| 3.0 * k as f64 * 0.1 + 0.3 * (k as f64 * 0.37).sin())
+            .collect();
         let r = resample(&span(vec![xs], 0.1), &PrepareOptions::default()).unwrap();
         let (x, v) = (&r.x[0], &r.v[0]);
         let mut s = VehicleState { x: x[1], v: v[1] };
@@ -273,7 +315,10 @@ mod tests {
         assert_eq!(r.x[0].len(), 51);
         let w = windows(&s, &r, &o, o.stride_samples(Seconds(2.0)));
         // starts 1, 5, 9 (9 + 41 = 50 ≤ 51); 13 + 41 = 54 > 51
-        assert_eq!(w.iter().map(|w| w.id.start).collect::<Vec<_>>(), vec![1, 5, 9]);
+        assert_eq!(
+            w.iter().map(|w| w.id.start).collect::<Vec<_>>(),
+            vec![1, 5, 9]
+        );
         assert_eq!(w[0].t0, Seconds(100.5));
         assert_eq!(w[0].samples(), 41);
         assert_eq!(w[0].flags, vec!["spacing<4m".to_string()]);
@@ -291,6 +336,15 @@ mod tests {
     fn smoothing_keeps_ends_and_averages_inside() {
         let x = [0.0, 3.0, 0.0, 3.0, 0.0].map(Metres);
         let m = moving_average(&x, 1);
-        assert_eq!(m, vec![Metres(0.0), Metres(1.0), Metres(2.0), Metres(1.0), Metres(0.0)]);
+        assert_eq!(
+            m,
+            vec![
+                Metres(0.0),
+                Metres(1.0),
+                Metres(2.0),
+                Metres(1.0),
+                Metres(0.0)
+            ]
+        );
     }
 }

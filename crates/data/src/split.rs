@@ -38,7 +38,11 @@ pub struct SplitOptions {
 
 impl Default for SplitOptions {
     fn default() -> Self {
-        Self { prepare: PrepareOptions::default(), eval_stride: Seconds(20.0), train_stride: Seconds(2.0) }
+        Self {
+            prepare: PrepareOptions::default(),
+            eval_stride: Seconds(20.0),
+            train_stride: Seconds(2.0),
+        }
     }
 }
 
@@ -109,7 +113,10 @@ pub struct Split {
 /// The tidy platoon files of a data folder (`DATA_DIR/platoons/*.csv[.gz]`, index excluded), sorted.
 pub fn tidy_files(data_dir: &Path) -> Result<Vec<PathBuf>, DataError> {
     let dir = data_dir.join("platoons");
-    let rd = std::fs::read_dir(&dir).map_err(|source| DataError::Io { path: dir.clone(), source })?;
+    let rd = std::fs::read_dir(&dir).map_err(|source| DataError::Io {
+        path: dir.clone(),
+        source,
+    })?;
     let mut files: Vec<PathBuf> = rd
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
@@ -129,10 +136,17 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
     let prefix = "ngsim_i80";
     let files: Vec<PathBuf> = tidy_files(data_dir)?
         .into_iter()
-        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with(prefix)))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(prefix))
+        })
         .collect();
     if files.is_empty() {
-        return Err(SplitError::NoData { dir: data_dir.join("platoons"), pattern: format!("{prefix}*.csv[.gz]") });
+        return Err(SplitError::NoData {
+            dir: data_dir.join("platoons"),
+            pattern: format!("{prefix}*.csv[.gz]"),
+        });
     }
     let mut by_source: BTreeMap<String, Vec<Span>> = BTreeMap::new();
     for f in &files {
@@ -141,12 +155,27 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
         }
     }
     let p = &opts.prepare;
-    let (eval_stride, train_stride) = (p.stride_samples(opts.eval_stride), p.stride_samples(opts.train_stride));
-    let mut split = Split { name: name.to_string(), eval: Vec::new(), train: Vec::new(), counts: Vec::new() };
+    let (eval_stride, train_stride) = (
+        p.stride_samples(opts.eval_stride),
+        p.stride_samples(opts.train_stride),
+    );
+    let mut split = Split {
+        name: name.to_string(),
+        eval: Vec::new(),
+        train: Vec::new(),
+        counts: Vec::new(),
+    };
     for (source, spans) in by_source {
-        let eval_vehicles: HashSet<String> =
-            spans.iter().filter(|s| s.lane == Some(2)).flat_map(|s| s.vehicle_ids()).collect();
-        let mut c = SourceCounts { source, spans: spans.len(), ..Default::default() };
+        let eval_vehicles: HashSet<String> = spans
+            .iter()
+            .filter(|s| s.lane == Some(2))
+            .flat_map(|s| s.vehicle_ids())
+            .collect();
+        let mut c = SourceCounts {
+            source,
+            spans: spans.len(),
+            ..Default::default()
+        };
         let mut train_vehicles = HashSet::new();
         for s in &spans {
             let is_eval = s.lane == Some(2);
@@ -205,7 +234,10 @@ pub struct SourceSummary {
 pub fn summarize(data_dir: &Path, p: &PrepareOptions) -> Result<Vec<SourceSummary>, SplitError> {
     let files = tidy_files(data_dir)?;
     if files.is_empty() {
-        return Err(SplitError::NoData { dir: data_dir.join("platoons"), pattern: "*.csv[.gz]".into() });
+        return Err(SplitError::NoData {
+            dir: data_dir.join("platoons"),
+            pattern: "*.csv[.gz]".into(),
+        });
     }
     let mut out: Vec<SourceSummary> = Vec::new();
     for f in files {
@@ -218,18 +250,25 @@ pub fn summarize(data_dir: &Path, p: &PrepareOptions) -> Result<Vec<SourceSummar
                 source,
                 file: f.clone(),
                 spans: spans.len(),
-                vehicles: spans.iter().flat_map(|s| s.vehicle_ids()).collect::<HashSet<_>>().len(),
+                vehicles: spans
+                    .iter()
+                    .flat_map(|s| s.vehicle_ids())
+                    .collect::<HashSet<_>>()
+                    .len(),
                 seconds: spans.iter().map(|s| s.duration().get()).sum(),
                 lanes: BTreeMap::new(),
                 windows_disjoint: 0,
                 windows_stride_2s: 0,
             };
             for s in &spans {
-                let lane = s.lane.map_or_else(|| "unknown".to_string(), |l| l.to_string());
+                let lane = s
+                    .lane
+                    .map_or_else(|| "unknown".to_string(), |l| l.to_string());
                 *sum.lanes.entry(lane).or_default() += 1;
                 let r = prepare::resample(s, p)?;
                 sum.windows_disjoint += prepare::windows(s, &r, p, p.window_samples - 1).len();
-                sum.windows_stride_2s += prepare::windows(s, &r, p, p.stride_samples(Seconds(2.0))).len();
+                sum.windows_stride_2s +=
+                    prepare::windows(s, &r, p, p.stride_samples(Seconds(2.0))).len();
             }
             out.push(sum);
         }

@@ -52,7 +52,22 @@ pub fn for_each_span(path: &Path, mut f: impl FnMut(Span) -> Result<()>) -> Resu
     for (c, name) in col.iter_mut().zip(COLUMNS) {
         *c = csv.column(name)?;
     }
-    let [c_src, c_pid, c_pos, c_vid, c_t, c_x, c_v, c_a, c_len, c_lane, _c_gap, c_vsrc, c_asrc, c_drv] = col;
+    let [
+        c_src,
+        c_pid,
+        c_pos,
+        c_vid,
+        c_t,
+        c_x,
+        c_v,
+        c_a,
+        c_len,
+        c_lane,
+        _c_gap,
+        c_vsrc,
+        c_asrc,
+        c_drv,
+    ] = col;
 
     let mut cur: Option<Span> = None;
     let mut seen = std::collections::HashSet::new();
@@ -61,7 +76,8 @@ pub fn for_each_span(path: &Path, mut f: impl FnMut(Span) -> Result<()>) -> Resu
         if source.is_empty() {
             return Err(csv.field_error(c_src, "empty"));
         }
-        let pid = u32::try_from(csv.u64(c_pid)?).map_err(|_| csv.field_error(c_pid, "too large"))?;
+        let pid =
+            u32::try_from(csv.u64(c_pid)?).map_err(|_| csv.field_error(c_pid, "too large"))?;
         let pos = csv.u64(c_pos)? as usize;
         if pos == 0 {
             return Err(csv.field_error(c_pos, "positions start at 1 (the leader)"));
@@ -82,10 +98,15 @@ pub fn for_each_span(path: &Path, mut f: impl FnMut(Span) -> Result<()>) -> Resu
         }
         let lane = match csv.raw(c_lane) {
             b"" => None,
-            _ => Some(u32::try_from(csv.u64(c_lane)?).map_err(|_| csv.field_error(c_lane, "too large"))?),
+            _ => Some(
+                u32::try_from(csv.u64(c_lane)?)
+                    .map_err(|_| csv.field_error(c_lane, "too large"))?,
+            ),
         };
 
-        let same = cur.as_ref().is_some_and(|s| s.source == source && s.platoon_id == pid);
+        let same = cur
+            .as_ref()
+            .is_some_and(|s| s.source == source && s.platoon_id == pid);
         if !same {
             if let Some(done) = cur.take() {
                 check_span(&done, &csv)?;
@@ -96,13 +117,22 @@ pub fn for_each_span(path: &Path, mut f: impl FnMut(Span) -> Result<()>) -> Resu
                     "rows of span {source}/{pid} are not contiguous (the span appeared earlier in the file)"
                 )));
             }
-            cur = Some(Span { source: source.to_string(), platoon_id: pid, lane, t: Vec::new(), vehicles: Vec::new() });
+            cur = Some(Span {
+                source: source.to_string(),
+                platoon_id: pid,
+                lane,
+                t: Vec::new(),
+                vehicles: Vec::new(),
+            });
         }
         let span = cur.as_mut().expect("set above");
         if pos > span.vehicles.len() + 1 {
             return Err(csv.field_error(
                 c_pos,
-                format!("position {pos} appears before position {}", span.vehicles.len() + 1),
+                format!(
+                    "position {pos} appears before position {}",
+                    span.vehicles.len() + 1
+                ),
             ));
         }
         if pos == span.vehicles.len() + 1 {
@@ -117,27 +147,51 @@ pub fn for_each_span(path: &Path, mut f: impl FnMut(Span) -> Result<()>) -> Resu
                 a_src: csv.str(c_asrc)?.to_string(),
             });
         } else if pos < span.vehicles.len() {
-            return Err(csv.field_error(c_pos, format!("rows of position {pos} resume after position {}", span.vehicles.len())));
+            return Err(csv.field_error(
+                c_pos,
+                format!(
+                    "rows of position {pos} resume after position {}",
+                    span.vehicles.len()
+                ),
+            ));
         }
         let veh = span.vehicles.last_mut().expect("pushed above");
         if veh.id != vid {
-            return Err(csv.field_error(c_vid, format!("vehicle {vid} at position {pos}, which was vehicle {}", veh.id)));
+            return Err(csv.field_error(
+                c_vid,
+                format!(
+                    "vehicle {vid} at position {pos}, which was vehicle {}",
+                    veh.id
+                ),
+            ));
         }
         let k = veh.x.len();
         if pos == 1 {
             if let Some(prev) = span.t.last()
                 && t <= prev.get() + TIME_TOL
             {
-                return Err(csv.field_error(c_t, format!("time {t} s does not increase (previous {} s)", prev.get())));
+                return Err(csv.field_error(
+                    c_t,
+                    format!("time {t} s does not increase (previous {} s)", prev.get()),
+                ));
             }
             span.t.push(Seconds(t));
         } else {
             match span.t.get(k) {
                 Some(tk) if (tk.get() - t).abs() <= TIME_TOL => {}
                 Some(tk) => {
-                    return Err(csv.field_error(c_t, format!("time {t} s, but the leader's sample {k} is at {} s", tk.get())));
+                    return Err(csv.field_error(
+                        c_t,
+                        format!(
+                            "time {t} s, but the leader's sample {k} is at {} s",
+                            tk.get()
+                        ),
+                    ));
                 }
-                None => return Err(csv.field_error(c_t, format!("time {t} s is past the leader's last sample"))),
+                None => {
+                    return Err(csv
+                        .field_error(c_t, format!("time {t} s is past the leader's last sample")));
+                }
             }
         }
         veh.x.push(Metres(x));
@@ -192,7 +246,9 @@ pub fn write_spans<W: Write>(out: W, spans: &[Span]) -> std::io::Result<()> {
                     format!("{:.4}", veh.x[k].get()),
                     format!("{:.4}", veh.v[k].get()),
                     format!("{:.4}", veh.a[k].get()),
-                    veh.length.map(|l| format!("{:.3}", l.get())).unwrap_or_default(),
+                    veh.length
+                        .map(|l| format!("{:.3}", l.get()))
+                        .unwrap_or_default(),
                     s.lane.map(|l| l.to_string()).unwrap_or_default(),
                     gap.map(|g| format!("{g:.4}")).unwrap_or_default(),
                     veh.v_src.clone(),

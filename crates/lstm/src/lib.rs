@@ -1,0 +1,1 @@
+//! placeholder (helper-2 writes this crate)
