@@ -12,6 +12,11 @@
 //!   with an evaluation span, windows at a configurable stride (default 2 s);
 //! - **excluded**: spans that share a vehicle with an evaluation span (counted, not used), so no
 //!   recorded second of an evaluation vehicle leaks into training through an overlapping chain.
+//!
+//! For model selection the training spans are further divided, so that no choice is ever made on
+//! the evaluation windows: spans sharing vehicles form groups (connected components, per source);
+//! every [`VALIDATION_EVERY`]-th group, in order of its first span, is **validation**, the rest is
+//! **fit**. No vehicle is in both.
 
 use crate::error::DataError;
 use crate::prepare::{self, PrepareError, PrepareOptions};
@@ -21,6 +26,9 @@ use platoon_core::{PlatoonWindow, Seconds};
 use serde::Serialize;
 use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
+
+/// One training group in this many goes to validation (see the module doc).
+pub const VALIDATION_EVERY: usize = 5;
 
 /// The splits this crate knows.
 pub const SPLITS: &[&str] = &["i80-lane2"];
@@ -87,6 +95,10 @@ pub struct SourceCounts {
     pub eval_windows: usize,
     /// Training windows.
     pub train_windows: usize,
+    /// Training windows in the fit part.
+    pub fit_windows: usize,
+    /// Training windows in the validation part.
+    pub validation_windows: usize,
     /// Evaluation windows with artefact flags.
     pub eval_flagged: usize,
     /// Training windows with artefact flags.
@@ -104,8 +116,12 @@ pub struct Split {
     pub name: String,
     /// Evaluation windows.
     pub eval: Vec<PlatoonWindow>,
-    /// Training windows.
+    /// Training windows (fit and validation together).
     pub train: Vec<PlatoonWindow>,
+    /// The training windows used to fit parameters.
+    pub fit: Vec<PlatoonWindow>,
+    /// The training windows held out for model selection.
+    pub validation: Vec<PlatoonWindow>,
     /// Per-source counts.
     pub counts: Vec<SourceCounts>,
 }
@@ -163,6 +179,8 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
         name: name.to_string(),
         eval: Vec::new(),
         train: Vec::new(),
+        fit: Vec::new(),
+        validation: Vec::new(),
         counts: Vec::new(),
     };
     for (source, spans) in by_source {
@@ -177,7 +195,8 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
             ..Default::default()
         };
         let mut train_vehicles = HashSet::new();
-        for s in &spans {
+        let held_out = validation_spans(&spans, &eval_vehicles);
+        for (si, s) in spans.iter().enumerate() {
             let is_eval = s.lane == Some(2);
             if !is_eval && s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id)) {
                 c.excluded_spans += 1;
@@ -199,6 +218,13 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
                 c.train_windows += w.len();
                 c.train_flagged += flagged;
                 train_vehicles.extend(s.vehicle_ids());
+                if held_out[si] {
+                    c.validation_windows += w.len();
+                    split.validation.extend(w.iter().cloned());
+                } else {
+                    c.fit_windows += w.len();
+                    split.fit.extend(w.iter().cloned());
+                }
                 split.train.extend(w);
             }
         }
@@ -207,6 +233,44 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
         split.counts.push(c);
     }
     Ok(split)
+}
+
+/// Which training spans of one source are validation: groups of spans linked by shared
+/// vehicles, every [`VALIDATION_EVERY`]-th group (0-based index % N == N − 1) in order of first span.
+fn validation_spans(spans: &[Span], eval_vehicles: &HashSet<String>) -> Vec<bool> {
+    let is_train = |s: &Span| s.lane != Some(2) && !s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id));
+    // Union-find over span indices, joined through vehicle ids.
+    let mut parent: Vec<usize> = (0..spans.len()).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let mut owner: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    for (i, s) in spans.iter().enumerate().filter(|(_, s)| is_train(s)) {
+        for v in &s.vehicles {
+            if let Some(&j) = owner.get(v.id.as_str()) {
+                let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                parent[a.max(b)] = a.min(b);
+            } else {
+                owner.insert(&v.id, i);
+            }
+        }
+    }
+    let mut group_index: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+    let mut out = vec![false; spans.len()];
+    for i in 0..spans.len() {
+        if !is_train(&spans[i]) {
+            continue;
+        }
+        let r = root(&mut parent, i);
+        let next = group_index.len();
+        let g = *group_index.entry(r).or_insert(next);
+        out[i] = g % VALIDATION_EVERY == VALIDATION_EVERY - 1;
+    }
+    out
 }
 
 /// Per-source description of the whole data folder, independent of any split.
