@@ -45,6 +45,26 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
+    /// Seconds per training epoch on the split's fit windows, for each burn backend.
+    Train {
+        /// The variant trained.
+        #[arg(long, default_value = "int-lstm")]
+        variant: platoon_model::Variant,
+        /// Epochs timed per backend (the first includes warm-up; the table reports the mean of the rest
+        /// when there are several).
+        #[arg(long, default_value_t = 3)]
+        epochs: usize,
+        /// The split.
+        #[arg(long, default_value = "i80-lane2")]
+        split: String,
+        #[command(flatten)]
+        data: DataDir,
+        #[command(flatten)]
+        prep: PrepArgs,
+    },
+    /// The batched LSTM inference step (µs per call for N vehicles), single-threaded, beside the
+    /// measured arithmetic peak of this machine.
+    Inference(crate::bench_inference::InferenceArgs),
 }
 
 /// Runs a benchmark.
@@ -62,6 +82,14 @@ pub fn run(c: BenchCommand) -> Result<()> {
             prep,
             repeat,
         } => gen_bench(&model, &split, &data, &prep, repeat.max(1)),
+        BenchCommand::Train {
+            variant,
+            epochs,
+            split,
+            data,
+            prep,
+        } => train_bench(variant, epochs.max(1), &split, &data, &prep),
+        BenchCommand::Inference(a) => crate::bench_inference::run(&a),
     }
 }
 
@@ -215,6 +243,59 @@ fn gen_bench(
             d.as_secs_f64(),
             vsteps / d.as_secs_f64(),
             d.as_secs_f64() / batched.as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+fn train_bench(
+    variant: platoon_model::Variant,
+    epochs: usize,
+    split_name: &str,
+    data: &DataDir,
+    prep: &PrepArgs,
+) -> Result<()> {
+    use platoon_model::{Backend, TrainConfig};
+    let sp = split::load_split(&data.data_dir, split_name, &prep.split_options()?)?;
+    ensure!(
+        !sp.fit.is_empty(),
+        "split {split_name} has no training windows"
+    );
+    println!(
+        "{variant}: {} fit windows × {} followers × {} steps per epoch (unrolled BPTT), {epochs} epochs per backend\n",
+        sp.fit.len(),
+        sp.fit[0].vehicles() - 1,
+        sp.fit[0].samples() - 1
+    );
+    println!(
+        "{:<10} {:>14} {:>16} {:>8}",
+        "backend", "first epoch s", "later epochs s", "ratio"
+    );
+    let mut rows = Vec::new();
+    for backend in Backend::ALL {
+        let cfg = TrainConfig {
+            epochs,
+            backend,
+            ..TrainConfig::new(variant)
+        };
+        let trained = platoon_model::train(&cfg, &sp.fit, &[], &mut |_| {})?;
+        let first = trained.log[0].seconds;
+        let rest: Vec<f64> = trained.log[1..].iter().map(|e| e.seconds).collect();
+        let later = if rest.is_empty() {
+            first
+        } else {
+            rest.iter().sum::<f64>() / rest.len() as f64
+        };
+        rows.push((backend, first, later));
+    }
+    let base = rows[0].2;
+    for (b, first, later) in rows {
+        println!(
+            "{:<10} {:>14.2} {:>16.2} {:>7.2}×",
+            b.name(),
+            first,
+            later,
+            later / base
         );
     }
     Ok(())

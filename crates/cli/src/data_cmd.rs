@@ -109,7 +109,7 @@ fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
         );
         for c in &sp.counts {
             println!(
-                "{:<26} {:>6} {:>6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>9}",
+                "{:<26} {:>6} {:>6} {:>6} {:>6} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
                 c.source,
                 c.spans,
                 c.eval_spans,
@@ -118,6 +118,8 @@ fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
                 c.too_short_spans,
                 c.eval_windows,
                 c.train_windows,
+                c.fit_windows,
+                c.validation_windows,
                 c.eval_vehicles,
                 c.train_vehicles
             );
@@ -125,11 +127,17 @@ fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
         let fl: usize = sp.counts.iter().map(|c| c.eval_flagged).sum();
         let tf: usize = sp.counts.iter().map(|c| c.train_flagged).sum();
         println!(
-            "total: {} evaluation windows ({} with artefact flags), {} training windows ({} flagged)",
+            "total: {} evaluation windows ({} with artefact flags), {} training windows ({} flagged; {} fit, {} validation)",
             sp.eval.len(),
             fl,
             sp.train.len(),
-            tf
+            tf,
+            sp.fit.len(),
+            sp.validation.len()
+        );
+        println!(
+            "validation = every {}th group of training spans linked by shared vehicles (model selection only)",
+            split::VALIDATION_EVERY
         );
     }
     Ok(())

@@ -24,7 +24,8 @@ pub const PAPER_TABLE_IV: &[(&str, f64, f64)] = &[
 /// Flags of `platoon eval`.
 #[derive(clap::Args, Debug)]
 pub struct EvalArgs {
-    /// The model: `idm` (the paper's Table III parameters).
+    /// The model: `idm` (the paper's Table III parameters), a shipped model (`int-lstm`) or a
+    /// checkpoint folder written by `platoon train`.
     #[arg(long, default_value = "idm")]
     pub model: String,
     /// The named split whose evaluation windows are generated.

@@ -4,11 +4,14 @@
 //! crates (`platoon-core`, `platoon-data`).
 
 mod bench;
+mod bench_inference;
 mod data_cmd;
 mod eval;
+mod experiment;
 mod models;
 mod plots;
 mod progress;
+mod train_cmd;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -37,6 +40,15 @@ enum Command {
     /// their recorded state and are then driven by the model alone, each from the generated state
     /// of the vehicle ahead. Writes DIR/metrics.json, DIR/trajectories.csv and SVG plots.
     Eval(eval::EvalArgs),
+    /// Train an LSTM variant (Algorithms 1 and 2 with scheduled sampling) and save a checkpoint.
+    ///
+    /// Uses the fit part of the split's training windows; selects the epoch by closed-loop MAE on
+    /// the validation part; never looks at the evaluation windows.
+    Train(Box<train_cmd::TrainArgs>),
+    /// Reproduce the paper's tables: train every row over several seeds, evaluate, write a
+    /// markdown table beside the paper's numbers, and the plots.
+    #[command(subcommand)]
+    Experiment(experiment::ExperimentCommand),
     /// Measure throughput (raw NGSIM parsing, offline generation) and print a table.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -111,6 +123,8 @@ fn main() -> ExitCode {
         Command::Data(c) => data_cmd::run(c),
         Command::Eval(a) => eval::run(a),
         Command::Bench(c) => bench::run(c),
+        Command::Train(a) => train_cmd::run(&a),
+        Command::Experiment(c) => experiment::run(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -76,6 +76,85 @@ pub fn cdf(path: &Path, title: &str, x_label: &str, series: &[(String, Vec<f64>)
     root.present().map_err(err)
 }
 
+/// Training loss and closed-loop validation MAE per epoch (the paper's Fig. 4 shows why both
+/// matter: the one-step loss can fall while the generated trajectories do not improve).
+pub fn training_curve(
+    path: &Path,
+    title: &str,
+    log: &[platoon_model::EpochLog],
+    best_epoch: usize,
+) -> Result<()> {
+    let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (top, bottom) = root.split_vertically(320);
+    let n = log.len().max(1) as f64;
+    let panel = |area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+                 caption: &str,
+                 y_desc: &str,
+                 ys: Vec<f64>,
+                 color: RGBColor|
+     -> Result<()> {
+        let finite: Vec<f64> = ys.iter().copied().filter(|y| y.is_finite()).collect();
+        let hi = finite.iter().copied().fold(1e-9, f64::max) * 1.05;
+        let lo = finite
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+            .min(hi * 0.5)
+            .max(0.0);
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.5f64..n + 0.5, lo..hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("epoch")
+            .y_desc(y_desc)
+            .axis_desc_style(("sans-serif", 16))
+            .label_style(("sans-serif", 13))
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(LineSeries::new(
+                ys.iter()
+                    .enumerate()
+                    .filter(|(_, y)| y.is_finite())
+                    .map(|(k, &y)| ((k + 1) as f64, y)),
+                color.stroke_width(2),
+            ))
+            .map_err(err)?;
+        if let Some(&y) = ys.get(best_epoch.wrapping_sub(1)).filter(|y| y.is_finite()) {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (best_epoch as f64, y),
+                    5,
+                    BLACK.filled(),
+                )))
+                .map_err(err)?;
+        }
+        Ok(())
+    };
+    panel(
+        &top,
+        &format!("{title}: training loss (position MSE, fed states per the schedule)"),
+        "loss (m²)",
+        log.iter().map(|e| e.train_loss).collect(),
+        PALETTE[0],
+    )?;
+    panel(
+        &bottom,
+        "closed-loop validation MAE (ε = 0, as at inference); dot = kept epoch",
+        "MAE (m)",
+        log.iter().map(|e| e.val_mae_m).collect(),
+        PALETTE[1],
+    )?;
+    root.present().map_err(err)
+}
+
 /// Viridis-like colour map on [0, 1] (five anchor colours of matplotlib's viridis, interpolated).
 fn viridis(t: f64) -> RGBColor {
     const A: [(f64, f64, f64); 5] = [
@@ -93,48 +172,41 @@ fn viridis(t: f64) -> RGBColor {
     RGBColor(m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
 }
 
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
 /// The error heat map: mean AE per follower (rows, vehicle 2..I) and time step (columns, t = dt..).
 ///
 /// `heat`: `[followers][steps]`, metres, steps starting at the second sample.
 pub fn heat_map(path: &Path, title: &str, heat: &[Vec<f64>], dt: f64) -> Result<()> {
-    let rows = heat.len();
-    let cols = heat.first().map_or(0, Vec::len);
-    let vmax = heat.iter().flatten().copied().fold(1e-9, f64::max);
-    let root = SVGBackend::new(path, (1000, 420)).into_drawing_area();
+    heat_maps_with(path, &[(title.to_string(), heat)], dt, 420)
+}
+
+/// Several heat maps, one above the other, on one colour scale (to compare models).
+pub fn heat_maps(path: &Path, maps: &[(String, &Vec<Vec<f64>>)], dt: f64) -> Result<()> {
+    let maps: Vec<(String, &[Vec<f64>])> = maps
+        .iter()
+        .map(|(t, m)| (format!("{t}: mean AE"), m.as_slice()))
+        .collect();
+    heat_maps_with(path, &maps, dt, 260)
+}
+
+fn heat_maps_with(
+    path: &Path,
+    maps: &[(String, &[Vec<f64>])],
+    dt: f64,
+    row_height: u32,
+) -> Result<()> {
+    let vmax = maps
+        .iter()
+        .flat_map(|(_, m)| m.iter().flatten().copied())
+        .fold(1e-9, f64::max);
+    let height = row_height * maps.len().max(1) as u32;
+    let root = SVGBackend::new(path, (1000, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (main, bar) = root.split_horizontally(880);
-    let tmax = cols as f64 * dt;
-    let mut chart = ChartBuilder::on(&main)
-        .caption(title, ("sans-serif", 22))
-        .margin(14)
-        .x_label_area_size(50)
-        .y_label_area_size(90)
-        .build_cartesian_2d(0f64..tmax, 1.5f64..(rows as f64 + 1.5))
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("time in window (s)")
-        .y_desc("vehicle in platoon")
-        .y_labels(rows)
-        .y_label_formatter(&|y| format!("{}", y.round() as i64))
-        .axis_desc_style(("sans-serif", 18))
-        .label_style(("sans-serif", 15))
-        .draw()
-        .map_err(err)?;
-    chart
-        .draw_series(heat.iter().enumerate().flat_map(|(r, row)| {
-            row.iter().enumerate().map(move |(c, &v)| {
-                let y = r as f64 + 2.0;
-                let x0 = c as f64 * dt;
-                Rectangle::new(
-                    [(x0, y - 0.5), (x0 + dt, y + 0.5)],
-                    viridis(v / vmax).filled(),
-                )
-            })
-        }))
-        .map_err(err)?;
-    // Colour bar.
+    for (area, (title, heat)) in main.split_evenly((maps.len().max(1), 1)).iter().zip(maps) {
+        draw_heat(area, title, heat, dt, vmax)?;
+    }
     let mut cb = ChartBuilder::on(&bar)
         .margin_top(50)
         .margin_bottom(64)
@@ -162,12 +234,83 @@ pub fn heat_map(path: &Path, title: &str, heat: &[Vec<f64>], dt: f64) -> Result<
     root.present().map_err(err)
 }
 
+fn draw_heat(area: &Area, title: &str, heat: &[Vec<f64>], dt: f64, vmax: f64) -> Result<()> {
+    let rows = heat.len();
+    let cols = heat.first().map_or(0, Vec::len);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(90)
+        .build_cartesian_2d(0f64..cols as f64 * dt, 1.5f64..(rows as f64 + 1.5))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("time in window (s)")
+        .y_desc("vehicle in platoon")
+        .y_labels(rows)
+        .y_label_formatter(&|y| format!("{}", y.round() as i64))
+        .axis_desc_style(("sans-serif", 16))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(heat.iter().enumerate().flat_map(|(r, row)| {
+            row.iter().enumerate().map(move |(c, &v)| {
+                let y = r as f64 + 2.0;
+                let x0 = c as f64 * dt;
+                Rectangle::new(
+                    [(x0, y - 0.5), (x0 + dt, y + 0.5)],
+                    viridis(v / vmax).filled(),
+                )
+            })
+        }))
+        .map_err(err)?;
+    Ok(())
+}
+
 /// Recorded (solid) and generated (dashed) positions of every vehicle of one window.
 pub fn trajectories(
     path: &Path,
     model: &str,
     rec: &PlatoonWindow,
     gen_: &PlatoonTrajectory,
+) -> Result<()> {
+    let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let title = format!(
+        "{model}: window {} (t0 = {:.1} s), recorded — vs generated - -",
+        rec.id,
+        rec.t0.get()
+    );
+    draw_traj(&root, &title, rec, gen_, 20)?;
+    root.present().map_err(err)
+}
+
+/// One panel per model, each with the record (solid) and that model's generation (dashed), on
+/// one window (the paper's Figs. 9 and 11).
+pub fn trajectory_panels(
+    path: &Path,
+    rec: &PlatoonWindow,
+    models: &[(String, &PlatoonTrajectory)],
+) -> Result<()> {
+    let cols = 2usize;
+    let rows = models.len().div_ceil(cols).max(1);
+    let root = SVGBackend::new(path, (1200, 430 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    for (area, (name, g)) in root.split_evenly((rows, cols)).iter().zip(models) {
+        draw_traj(area, &format!("{name} — window {}", rec.id), rec, g, 17)?;
+    }
+    root.present().map_err(err)
+}
+
+fn draw_traj(
+    area: &Area,
+    title: &str,
+    rec: &PlatoonWindow,
+    gen_: &PlatoonTrajectory,
+    font: u32,
 ) -> Result<()> {
     let t: Vec<f64> = (0..rec.samples())
         .map(|k| k as f64 * rec.dt.get())
@@ -177,28 +320,19 @@ pub fn trajectories(
         (l.min(x), h.max(x))
     });
     let pad = (hi - lo).max(1.0) * 0.04;
-    let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "{model}: window {} (t0 = {:.1} s), recorded — vs generated - -",
-                rec.id,
-                rec.t0.get()
-            ),
-            ("sans-serif", 20),
-        )
-        .margin(16)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", font))
+        .margin(14)
+        .x_label_area_size(45)
+        .y_label_area_size(75)
         .build_cartesian_2d(0f64..*t.last().unwrap_or(&1.0), (lo - pad)..(hi + pad))
         .map_err(err)?;
     chart
         .configure_mesh()
         .x_desc("time in window (s)")
         .y_desc("position (m)")
-        .axis_desc_style(("sans-serif", 18))
-        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 16))
+        .label_style(("sans-serif", 14))
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(err)?;
@@ -231,10 +365,10 @@ pub fn trajectories(
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperLeft)
-        .label_font(("sans-serif", 15))
+        .label_font(("sans-serif", 14))
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .draw()
         .map_err(err)?;
-    root.present().map_err(err)
+    Ok(())
 }

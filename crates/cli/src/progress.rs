@@ -28,6 +28,19 @@ pub fn bytes_unknown(what: &str) -> ProgressBar {
     pb
 }
 
+/// A bar over training epochs; the message carries the latest loss and validation error.
+pub fn epochs(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template(&format!(
+            "{what:>12} epoch {{pos}}/{{len}} [{{bar:25}}] {{msg}} eta {{eta}}"
+        ))
+        .expect("static template")
+        .progress_chars("=> "),
+    );
+    pb
+}
+
 /// A spinner for work of unknown length.
 pub fn spinner(what: &str) -> ProgressBar {
     let pb = ProgressBar::new_spinner();

@@ -238,7 +238,8 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
 /// Which training spans of one source are validation: groups of spans linked by shared
 /// vehicles, every [`VALIDATION_EVERY`]-th group (0-based index % N == N − 1) in order of first span.
 fn validation_spans(spans: &[Span], eval_vehicles: &HashSet<String>) -> Vec<bool> {
-    let is_train = |s: &Span| s.lane != Some(2) && !s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id));
+    let is_train =
+        |s: &Span| s.lane != Some(2) && !s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id));
     // Union-find over span indices, joined through vehicle ids.
     let mut parent: Vec<usize> = (0..spans.len()).collect();
     fn root(p: &mut [usize], mut i: usize) -> usize {

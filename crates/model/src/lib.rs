@@ -21,4 +21,6 @@ pub const INPUTS: usize = 3;
 
 pub use net::LstmNet;
 pub use schedule::{ALL_SCHEDULES, Schedule};
-pub use train::{ALL_VARIANTS, Backend, EpochLog, TrainConfig, TrainError, Trained, Variant, normalizer, train};
+pub use train::{
+    ALL_VARIANTS, Backend, EpochLog, TrainConfig, TrainError, Trained, Variant, normalizer, train,
+};

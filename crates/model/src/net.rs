@@ -60,19 +60,34 @@ impl LstmNet {
             let mut bias = vec![0.0f32; 4 * h];
             bias[h..2 * h].fill(1.0);
             let b = Param::from_tensor(Tensor::from_data(TensorData::new(bias, [4 * h]), device));
-            cells.push(Cell { w_x, w_h, b, hidden: h });
+            cells.push(Cell {
+                w_x,
+                w_h,
+                b,
+                hidden: h,
+            });
             d = h;
         }
-        let head_w = Initializer::XavierUniform { gain: 1.0 }.init_with([d, 1], Some(d), Some(1), device);
+        let head_w =
+            Initializer::XavierUniform { gain: 1.0 }.init_with([d, 1], Some(d), Some(1), device);
         let head_b = Param::from_tensor(Tensor::zeros([1], device));
-        Self { cells, head_w, head_b }
+        Self {
+            cells,
+            head_w,
+            head_b,
+        }
     }
 
     /// Zero state for `n` vehicles.
     pub fn zero_state(&self, n: usize, device: &Device) -> NetState {
         self.cells
             .iter()
-            .map(|c| (Tensor::zeros([n, c.hidden], device), Tensor::zeros([n, c.hidden], device)))
+            .map(|c| {
+                (
+                    Tensor::zeros([n, c.hidden], device),
+                    Tensor::zeros([n, c.hidden], device),
+                )
+            })
             .collect()
     }
 
@@ -84,7 +99,9 @@ impl LstmNet {
         for (cell, (h, c)) in self.cells.iter().zip(state) {
             let hh = cell.hidden;
             // [N, 4H]
-            let gates = inp.matmul(cell.w_x.val()) + h.matmul(cell.w_h.val()) + cell.b.val().unsqueeze_dim(0);
+            let gates = inp.matmul(cell.w_x.val())
+                + h.matmul(cell.w_h.val())
+                + cell.b.val().unsqueeze_dim(0);
             let i = sigmoid(gates.clone().narrow(1, 0, hh));
             let f = sigmoid(gates.clone().narrow(1, hh, hh));
             let g = tanh(gates.clone().narrow(1, 2 * hh, hh));
@@ -122,19 +139,36 @@ impl LstmNet {
                 l
             })
             .collect();
-        LstmWeights { layers, head_w: values(self.head_w.val()), head_b: values(self.head_b.val())[0] }
+        LstmWeights {
+            layers,
+            head_w: values(self.head_w.val()),
+            head_b: values(self.head_b.val())[0],
+        }
     }
 
     /// A network holding exactly `w` (e.g. loaded from a checkpoint).
     pub fn from_weights(w: &LstmWeights, device: &Device) -> Self {
-        let param2 = |v: Vec<f32>, r: usize, c: usize| Param::from_tensor(Tensor::from_data(TensorData::new(v, [r, c]), device));
+        let param2 = |v: Vec<f32>, r: usize, c: usize| {
+            Param::from_tensor(Tensor::from_data(TensorData::new(v, [r, c]), device))
+        };
         let cells = w
             .layers
             .iter()
             .map(|l| Cell {
-                w_x: param2(transpose(&l.w_x, 4 * l.hidden, l.input), l.input, 4 * l.hidden),
-                w_h: param2(transpose(&l.w_h, 4 * l.hidden, l.hidden), l.hidden, 4 * l.hidden),
-                b: Param::from_tensor(Tensor::from_data(TensorData::new(l.b.clone(), [4 * l.hidden]), device)),
+                w_x: param2(
+                    transpose(&l.w_x, 4 * l.hidden, l.input),
+                    l.input,
+                    4 * l.hidden,
+                ),
+                w_h: param2(
+                    transpose(&l.w_h, 4 * l.hidden, l.hidden),
+                    l.hidden,
+                    4 * l.hidden,
+                ),
+                b: Param::from_tensor(Tensor::from_data(
+                    TensorData::new(l.b.clone(), [4 * l.hidden]),
+                    device,
+                )),
                 hidden: l.hidden,
             })
             .collect();
@@ -142,7 +176,10 @@ impl LstmNet {
         Self {
             cells,
             head_w: param2(w.head_w.clone(), last, 1),
-            head_b: Param::from_tensor(Tensor::from_data(TensorData::new(vec![w.head_b], [1]), device)),
+            head_b: Param::from_tensor(Tensor::from_data(
+                TensorData::new(vec![w.head_b], [1]),
+                device,
+            )),
         }
     }
 }
@@ -150,7 +187,9 @@ impl LstmNet {
 /// The values of a tensor, row-major, as f32.
 pub fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     let data = t.into_data().convert::<f32>();
-    data.as_slice::<f32>().map(<[f32]>::to_vec).unwrap_or_default()
+    data.as_slice::<f32>()
+        .map(<[f32]>::to_vec)
+        .unwrap_or_default()
 }
 
 /// Transposes a row-major `[rows, cols]` matrix.

@@ -40,7 +40,11 @@ impl RolloutBatch {
         let mut x = Vec::with_capacity(b * i * t);
         let mut v = Vec::with_capacity(b * i * t);
         for w in windows {
-            assert!(w.vehicles() == i && w.samples() == t, "window {} has another shape", w.id);
+            assert!(
+                w.vehicles() == i && w.samples() == t,
+                "window {} has another shape",
+                w.id
+            );
             let origin = w.x[i - 1][0].get();
             for k in 0..i {
                 x.extend(w.x[k].iter().map(|m| (m.get() - origin) as f32));
@@ -74,7 +78,13 @@ pub fn rollout(
     let f = i - 1;
     let device = batch.x.device();
     let mean = Tensor::<2>::from_data(TensorData::new(norm.mean.to_vec(), [1, 3]), &device);
-    let inv_std = Tensor::<2>::from_data(TensorData::new(norm.std.iter().map(|s| 1.0 / s).collect::<Vec<f32>>(), [1, 3]), &device);
+    let inv_std = Tensor::<2>::from_data(
+        TensorData::new(
+            norm.std.iter().map(|s| 1.0 / s).collect::<Vec<f32>>(),
+            [1, 3],
+        ),
+        &device,
+    );
     let at = |m: &Tensor<3>, k: usize| m.clone().narrow(2, k, 1).reshape([b, i]);
     let x0 = at(&batch.x, 0).narrow(1, 1, f);
     let mut x_gen = x0.clone();
@@ -90,19 +100,35 @@ pub fn rollout(
         let v_fed = m * va.clone().narrow(1, 1, f) + keep * v_gen;
         let (x_lead, v_lead) = if platoon {
             (
-                Tensor::cat(vec![xa.narrow(1, 0, 1), x_fed.clone().narrow(1, 0, f - 1)], 1),
-                Tensor::cat(vec![va.narrow(1, 0, 1), v_fed.clone().narrow(1, 0, f - 1)], 1),
+                Tensor::cat(
+                    vec![xa.narrow(1, 0, 1), x_fed.clone().narrow(1, 0, f - 1)],
+                    1,
+                ),
+                Tensor::cat(
+                    vec![va.narrow(1, 0, 1), v_fed.clone().narrow(1, 0, f - 1)],
+                    1,
+                ),
             )
         } else {
             (xa.narrow(1, 0, f), va.narrow(1, 0, f))
         };
         // [B, F, 3] → [B·F, 3], normalised
-        let inp = Tensor::stack::<3>(vec![v_fed.clone(), v_lead - v_fed.clone(), x_lead - x_fed.clone()], 2)
-            .reshape([b * f, 3]);
+        let inp = Tensor::stack::<3>(
+            vec![
+                v_fed.clone(),
+                v_lead - v_fed.clone(),
+                x_lead - x_fed.clone(),
+            ],
+            2,
+        )
+        .reshape([b * f, 3]);
         let inp = (inp - mean.clone()) * inv_std.clone();
         let (a, next) = net.step(inp, state);
         state = next;
-        let a = a.reshape([b, f]).mul_scalar(norm.accel_std).add_scalar(norm.accel_mean);
+        let a = a
+            .reshape([b, f])
+            .mul_scalar(norm.accel_std)
+            .add_scalar(norm.accel_mean);
         v_gen = (v_fed + a.mul_scalar(dt)).clamp_min(0.0);
         x_gen = x_fed + v_gen.clone().mul_scalar(dt);
         xs.push(x_gen.clone());
@@ -118,7 +144,12 @@ pub fn position_mse(x_gen: Tensor<3>, batch: &RolloutBatch) -> Tensor<1> {
 }
 
 /// A mask `[B, F, T−1]` of independent Bernoulli(ε) draws (1 = actual), from `rng`.
-pub fn bernoulli_mask(dims: [usize; 3], epsilon: f64, rng: &mut crate::rng::SplitMix64, device: &Device) -> Tensor<3> {
+pub fn bernoulli_mask(
+    dims: [usize; 3],
+    epsilon: f64,
+    rng: &mut crate::rng::SplitMix64,
+    device: &Device,
+) -> Tensor<3> {
     let n = dims.iter().product();
     let v: Vec<f32> = (0..n)
         .map(|_| {

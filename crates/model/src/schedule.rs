@@ -73,16 +73,26 @@ impl Schedule {
             Self::Exponential => 0.9f64.powf(k_f),
             Self::InverseSigmoid => 1.0 - 1.0 / (1.0 + (-(1.0 / 4.0) * (k_f - e / 4.0)).exp()),
         };
-        if k > epochs { 0.0 } else { decay.clamp(0.0, 1.0) }
+        if k > epochs {
+            0.0
+        } else {
+            decay.clamp(0.0, 1.0)
+        }
     }
 }
 
 impl std::str::FromStr for Schedule {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        ALL_SCHEDULES.into_iter().find(|x| x.name() == s).ok_or_else(|| {
-            format!("unknown schedule `{s}` (known: {})", ALL_SCHEDULES.map(Schedule::name).join(", "))
-        })
+        ALL_SCHEDULES
+            .into_iter()
+            .find(|x| x.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown schedule `{s}` (known: {})",
+                    ALL_SCHEDULES.map(Schedule::name).join(", ")
+                )
+            })
     }
 }
 
@@ -123,7 +133,10 @@ mod tests {
     fn decreasing() {
         for s in ALL_SCHEDULES {
             let v: Vec<f64> = (0..=100).map(|k| s.epsilon(k, 100)).collect();
-            assert!(v.windows(2).all(|w| w[1] <= w[0]), "{s} is not non-increasing");
+            assert!(
+                v.windows(2).all(|w| w[1] <= w[0]),
+                "{s} is not non-increasing"
+            );
         }
     }
 }

@@ -25,7 +25,9 @@ use burn::grad_clipping::GradientClippingConfig;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::Device;
-use platoon_core::{GenerationOptions, Metres, Metrics, PlatoonWindow, Seconds, WindowErrors, generate};
+use platoon_core::{
+    GenerationOptions, Metres, Metrics, PlatoonWindow, Seconds, WindowErrors, generate,
+};
 use platoon_lstm::{LstmModel, LstmWeights, Normalizer};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -45,7 +47,12 @@ pub enum Variant {
 }
 
 /// All variants, in Table IV order.
-pub const ALL_VARIANTS: [Variant; 4] = [Variant::Lstm, Variant::LstmPlatoon, Variant::LstmSs, Variant::IntLstm];
+pub const ALL_VARIANTS: [Variant; 4] = [
+    Variant::Lstm,
+    Variant::LstmPlatoon,
+    Variant::LstmSs,
+    Variant::IntLstm,
+];
 
 impl Variant {
     /// The kebab-case name.
@@ -86,7 +93,12 @@ impl std::str::FromStr for Variant {
         ALL_VARIANTS
             .into_iter()
             .find(|v| v.name() == s)
-            .ok_or_else(|| format!("unknown variant `{s}` (known: {})", ALL_VARIANTS.map(Variant::name).join(", ")))
+            .ok_or_else(|| {
+                format!(
+                    "unknown variant `{s}` (known: {})",
+                    ALL_VARIANTS.map(Variant::name).join(", ")
+                )
+            })
     }
 }
 
@@ -130,7 +142,10 @@ impl Backend {
 impl std::str::FromStr for Backend {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL.into_iter().find(|b| b.name() == s).ok_or_else(|| format!("unknown backend `{s}` (known: flex, ndarray)"))
+        Self::ALL
+            .into_iter()
+            .find(|b| b.name() == s)
+            .ok_or_else(|| format!("unknown backend `{s}` (known: flex, ndarray)"))
     }
 }
 
@@ -214,7 +229,9 @@ pub enum TrainError {
     #[error("no training windows")]
     NoData,
     /// Windows of several shapes or another dt than configured.
-    #[error("training windows must all have {vehicles} vehicles, {samples} samples and dt = {dt} s; window {window} differs")]
+    #[error(
+        "training windows must all have {vehicles} vehicles, {samples} samples and dt = {dt} s; window {window} differs"
+    )]
     Shape {
         /// Expected vehicles.
         vehicles: usize,
@@ -243,7 +260,12 @@ pub fn normalizer(windows: &[PlatoonWindow]) -> Normalizer {
         for i in 1..w.vehicles() {
             for k in 0..w.samples() - 1 {
                 let v = w.v[i][k].get();
-                let vals = [v, w.v[i - 1][k].get() - v, (w.x[i - 1][k] - w.x[i][k]).get(), (w.v[i][k + 1].get() - v) / dt];
+                let vals = [
+                    v,
+                    w.v[i - 1][k].get() - v,
+                    (w.x[i - 1][k] - w.x[i][k]).get(),
+                    (w.v[i][k + 1].get() - v) / dt,
+                ];
                 for (acc, x) in s.iter_mut().zip(vals) {
                     acc[0] += x;
                     acc[1] += x * x;
@@ -255,23 +277,47 @@ pub fn normalizer(windows: &[PlatoonWindow]) -> Normalizer {
     let n = n.max(1) as f64;
     let ms = |a: [f64; 2]| {
         let m = a[0] / n;
-        (m as f32, ((a[1] / n - m * m).max(0.0).sqrt().max(1e-3)) as f32)
+        (
+            m as f32,
+            ((a[1] / n - m * m).max(0.0).sqrt().max(1e-3)) as f32,
+        )
     };
     let (m0, s0) = ms(s[0]);
     let (m1, s1) = ms(s[1]);
     let (m2, s2) = ms(s[2]);
     let (ma, sa) = ms(s[3]);
-    Normalizer { mean: [m0, m1, m2], std: [s0, s1, s2], accel_mean: ma, accel_std: sa }
+    Normalizer {
+        mean: [m0, m1, m2],
+        std: [s0, s1, s2],
+        accel_mean: ma,
+        accel_std: sa,
+    }
 }
 
 /// Closed-loop (ε = 0) platoon generation of `windows` with exported weights, scored.
 ///
 /// `None` when the weights are not a valid model (e.g. NaN after a diverged step).
-pub fn closed_loop_metrics(weights: &LstmWeights, norm: &Normalizer, dt: Seconds, windows: &[PlatoonWindow]) -> Option<Metrics> {
+pub fn closed_loop_metrics(
+    weights: &LstmWeights,
+    norm: &Normalizer,
+    dt: Seconds,
+    windows: &[PlatoonWindow],
+) -> Option<Metrics> {
     let model = LstmModel::new("validation", dt, *norm, weights.clone()).ok()?;
     // The LSTM ignores vehicle lengths; the default only fills the interface.
-    let generated = generate(&model, windows, GenerationOptions { default_length: Metres(4.7) }).ok()?;
-    let errors: Vec<WindowErrors> = windows.iter().zip(&generated).map(|(w, g)| WindowErrors::new(w, g)).collect();
+    let generated = generate(
+        &model,
+        windows,
+        GenerationOptions {
+            default_length: Metres(4.7),
+        },
+    )
+    .ok()?;
+    let errors: Vec<WindowErrors> = windows
+        .iter()
+        .zip(&generated)
+        .map(|(w, g)| WindowErrors::new(w, g))
+        .collect();
     Some(Metrics::from_errors(&errors))
 }
 
@@ -285,18 +331,33 @@ pub fn train(
     let first = train_windows.first().ok_or(TrainError::NoData)?;
     let (vehicles, samples) = (first.vehicles(), first.samples());
     for w in train_windows.iter().chain(val_windows) {
-        if w.vehicles() != vehicles || w.samples() != samples || (w.dt.get() - cfg.dt_s).abs() > 1e-9 {
-            return Err(TrainError::Shape { vehicles, samples, dt: cfg.dt_s, window: w.id.to_string() });
+        if w.vehicles() != vehicles
+            || w.samples() != samples
+            || (w.dt.get() - cfg.dt_s).abs() > 1e-9
+        {
+            return Err(TrainError::Shape {
+                vehicles,
+                samples,
+                dt: cfg.dt_s,
+                window: w.id.to_string(),
+            });
         }
     }
     if vehicles < 2 || samples < 2 {
-        return Err(TrainError::Config("windows need a leader, a follower and two samples".into()));
+        return Err(TrainError::Config(
+            "windows need a leader, a follower and two samples".into(),
+        ));
     }
     if cfg.hidden.is_empty() || cfg.hidden.contains(&0) {
-        return Err(TrainError::Config(format!("hidden sizes must be non-empty and positive, got {:?}", cfg.hidden)));
+        return Err(TrainError::Config(format!(
+            "hidden sizes must be non-empty and positive, got {:?}",
+            cfg.hidden
+        )));
     }
     if cfg.epochs == 0 || cfg.batch_size == 0 || !(cfg.learning_rate > 0.0) {
-        return Err(TrainError::Config("epochs, batch size and learning rate must be positive".into()));
+        return Err(TrainError::Config(
+            "epochs, batch size and learning rate must be positive".into(),
+        ));
     }
 
     let device = cfg.backend.device().autodiff();
@@ -304,7 +365,9 @@ pub fn train(
     let mut rng = SplitMix64::new(cfg.seed ^ 0x5EED_CAFE_F00D_D00D);
     let norm = normalizer(train_windows);
     let mut net = LstmNet::new(&cfg.hidden, &device);
-    let mut optim = AdamConfig::new().with_grad_clipping(Some(GradientClippingConfig::Norm(cfg.clip_norm))).init();
+    let mut optim = AdamConfig::new()
+        .with_grad_clipping(Some(GradientClippingConfig::Norm(cfg.clip_norm)))
+        .init();
     let dt = Seconds(cfg.dt_s);
     let mut order: Vec<usize> = (0..train_windows.len()).collect();
     let mut log = Vec::with_capacity(cfg.epochs);
@@ -318,8 +381,20 @@ pub fn train(
         for chunk in order.chunks(cfg.batch_size) {
             let ws: Vec<&PlatoonWindow> = chunk.iter().map(|&k| &train_windows[k]).collect();
             let batch = RolloutBatch::new(&ws, &device);
-            let mask = bernoulli_mask([ws.len(), vehicles - 1, samples - 1], eps, &mut rng, &device);
-            let x_gen = rollout(&net, &batch, mask, cfg.variant.platoon(), &norm, dt.get() as f32);
+            let mask = bernoulli_mask(
+                [ws.len(), vehicles - 1, samples - 1],
+                eps,
+                &mut rng,
+                &device,
+            );
+            let x_gen = rollout(
+                &net,
+                &batch,
+                mask,
+                cfg.variant.platoon(),
+                &norm,
+                dt.get() as f32,
+            );
             let loss = position_mse(x_gen, &batch);
             loss_sum += f64::from(loss.clone().into_scalar::<f32>());
             batches += 1;
@@ -331,15 +406,27 @@ pub fn train(
         let (val_mae_m, val_mmaae_m) = if val_windows.is_empty() {
             (f64::NAN, f64::NAN)
         } else {
-            closed_loop_metrics(&weights, &norm, dt, val_windows).map_or((f64::NAN, f64::NAN), |m| (m.mae_m, m.mmaae_m))
+            closed_loop_metrics(&weights, &norm, dt, val_windows)
+                .map_or((f64::NAN, f64::NAN), |m| (m.mae_m, m.mmaae_m))
         };
         // Select by validation MAE (by training loss when there is no validation set). A NaN
         // MAE (a diverged rollout) never wins.
-        let score = if val_windows.is_empty() { loss_sum / batches as f64 } else { val_mae_m };
+        let score = if val_windows.is_empty() {
+            loss_sum / batches as f64
+        } else {
+            val_mae_m
+        };
         if score < best_mae {
             (best, best_epoch, best_mae) = (weights, epoch + 1, score);
         }
-        let entry = EpochLog { epoch: epoch + 1, epsilon: eps, train_loss: loss_sum / batches as f64, val_mae_m, val_mmaae_m, seconds };
+        let entry = EpochLog {
+            epoch: epoch + 1,
+            epsilon: eps,
+            train_loss: loss_sum / batches as f64,
+            val_mae_m,
+            val_mmaae_m,
+            seconds,
+        };
         on_epoch(&entry);
         log.push(entry);
     }
@@ -347,5 +434,10 @@ pub fn train(
         best = net.valid().to_weights();
         best_epoch = cfg.epochs;
     }
-    Ok(Trained { weights: best, norm, log, best_epoch })
+    Ok(Trained {
+        weights: best,
+        norm,
+        log,
+        best_epoch,
+    })
 }

@@ -6,8 +6,8 @@
 use burn::module::Module;
 use burn::tensor::{Tensor, TensorData};
 use platoon_core::{
-    CarFollowingModel, FollowerInput, GenerationOptions, Metres, MetresPerSecond, MetresPerSecondSquared,
-    PlatoonWindow, Seconds, generate,
+    CarFollowingModel, FollowerInput, GenerationOptions, Metres, MetresPerSecond,
+    MetresPerSecondSquared, PlatoonWindow, Seconds, generate,
 };
 use platoon_data::split::{SplitOptions, load_split};
 use platoon_lstm::LstmModel;
@@ -20,7 +20,11 @@ fn data_dir() -> PathBuf {
         || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
         PathBuf::from,
     );
-    assert!(dir.is_dir(), "the model tests need the shared data folder, not found at {}", dir.display());
+    assert!(
+        dir.is_dir(),
+        "the model tests need the shared data folder, not found at {}",
+        dir.display()
+    );
     dir
 }
 
@@ -37,13 +41,17 @@ fn net_and_model(ws: &[PlatoonWindow], seed: u64) -> (LstmNet, LstmModel) {
     let device = Backend::Flex.device();
     device.seed(seed);
     let net = LstmNet::new(&[10, 10, 5], &device);
-    let model = LstmModel::new("test", Seconds(0.5), normalizer(ws), net.to_weights()).expect("valid weights");
+    let model = LstmModel::new("test", Seconds(0.5), normalizer(ws), net.to_weights())
+        .expect("valid weights");
     (net, model)
 }
 
 fn ones_or_zeros(ws: &[PlatoonWindow], v: f32) -> Tensor<3> {
     let dims = [ws.len(), ws[0].vehicles() - 1, ws[0].samples() - 1];
-    Tensor::from_data(TensorData::new(vec![v; dims.iter().product()], dims), &Backend::Flex.device())
+    Tensor::from_data(
+        TensorData::new(vec![v; dims.iter().product()], dims),
+        &Backend::Flex.device(),
+    )
 }
 
 fn positions(t: Tensor<3>) -> (Vec<f32>, [usize; 3]) {
@@ -60,7 +68,14 @@ fn epsilon_one_is_teacher_forcing() {
     let refs: Vec<&PlatoonWindow> = ws.iter().collect();
     let batch = RolloutBatch::new(&refs, &Backend::Flex.device());
     for platoon in [false, true] {
-        let (x, [_, f, t]) = positions(rollout(&net, &batch, ones_or_zeros(&ws, 1.0), platoon, model.normalizer(), 0.5));
+        let (x, [_, f, t]) = positions(rollout(
+            &net,
+            &batch,
+            ones_or_zeros(&ws, 1.0),
+            platoon,
+            model.normalizer(),
+            0.5,
+        ));
         let mut worst = 0.0f64;
         for (b, w) in ws.iter().enumerate() {
             let origin = w.x[w.vehicles() - 1][0].get();
@@ -84,7 +99,10 @@ fn epsilon_one_is_teacher_forcing() {
                 }
             }
         }
-        assert!(worst < 2e-4, "platoon = {platoon}: teacher forcing differs by {worst} m");
+        assert!(
+            worst < 2e-4,
+            "platoon = {platoon}: teacher forcing differs by {worst} m"
+        );
     }
 }
 
@@ -96,8 +114,22 @@ fn epsilon_zero_is_closed_loop_generation() {
     let (net, model) = net_and_model(&ws, 11);
     let refs: Vec<&PlatoonWindow> = ws.iter().collect();
     let batch = RolloutBatch::new(&refs, &Backend::Flex.device());
-    let (x, [_, f, t]) = positions(rollout(&net, &batch, ones_or_zeros(&ws, 0.0), true, model.normalizer(), 0.5));
-    let generated = generate(&model, &ws, GenerationOptions { default_length: Metres(4.7) }).unwrap();
+    let (x, [_, f, t]) = positions(rollout(
+        &net,
+        &batch,
+        ones_or_zeros(&ws, 0.0),
+        true,
+        model.normalizer(),
+        0.5,
+    ));
+    let generated = generate(
+        &model,
+        &ws,
+        GenerationOptions {
+            default_length: Metres(4.7),
+        },
+    )
+    .unwrap();
     let mut worst = 0.0f64;
     for (b, (w, g)) in ws.iter().zip(&generated).enumerate() {
         let origin = w.x[w.vehicles() - 1][0].get();
@@ -108,7 +140,10 @@ fn epsilon_zero_is_closed_loop_generation() {
             }
         }
     }
-    assert!(worst < 1e-3, "closed-loop training forward and offline generation differ by {worst} m");
+    assert!(
+        worst < 1e-3,
+        "closed-loop training forward and offline generation differ by {worst} m"
+    );
 }
 
 /// The server's hot path (the batched inference step of `platoon_lstm`) equals the burn step,
@@ -138,9 +173,18 @@ fn batched_inference_step_equals_training_forward() {
             .collect();
         let z: Vec<f32> = inputs
             .iter()
-            .flat_map(|i| norm.normalize([i.speed.get() as f32, i.delta_v().get() as f32, i.spacing.get() as f32]))
+            .flat_map(|i| {
+                norm.normalize([
+                    i.speed.get() as f32,
+                    i.delta_v().get() as f32,
+                    i.spacing.get() as f32,
+                ])
+            })
             .collect();
-        let (out, next) = net.step(Tensor::from_data(TensorData::new(z, [n, 3]), &device), state);
+        let (out, next) = net.step(
+            Tensor::from_data(TensorData::new(z, [n, 3]), &device),
+            state,
+        );
         state = next;
         let burn_a: Vec<f32> = platoon_model::net::values(out);
         model.step(&inputs, &mut fast_state, &mut acc);
@@ -149,11 +193,21 @@ fn batched_inference_step_equals_training_forward() {
             worst = worst.max((a - f.get()).abs());
         }
     }
-    assert!(worst <= 1e-5, "inference step and training step differ by {worst} m/s²");
+    assert!(
+        worst <= 1e-5,
+        "inference step and training step differ by {worst} m/s²"
+    );
 }
 
 fn small_config(seed: u64, backend: Backend) -> TrainConfig {
-    TrainConfig { epochs: 3, batch_size: 8, seed, backend, learning_rate: 3e-3, ..TrainConfig::new(Variant::IntLstm) }
+    TrainConfig {
+        epochs: 3,
+        batch_size: 8,
+        seed,
+        backend,
+        learning_rate: 3e-3,
+        ..TrainConfig::new(Variant::IntLstm)
+    }
 }
 
 /// Same seed and backend → the same weights, bit for bit; another seed → other weights.
@@ -164,9 +218,18 @@ fn training_is_deterministic_for_a_seed() {
         let a = train(&small_config(5, backend), &ws[..16], &ws[16..], &mut |_| {}).unwrap();
         let b = train(&small_config(5, backend), &ws[..16], &ws[16..], &mut |_| {}).unwrap();
         let c = train(&small_config(6, backend), &ws[..16], &ws[16..], &mut |_| {}).unwrap();
-        assert_eq!(a.weights, b.weights, "{backend:?}: same seed, different weights");
-        assert_eq!(a.log.iter().map(|e| e.train_loss).collect::<Vec<_>>(), b.log.iter().map(|e| e.train_loss).collect::<Vec<_>>());
-        assert_ne!(a.weights, c.weights, "{backend:?}: the seed changes nothing");
+        assert_eq!(
+            a.weights, b.weights,
+            "{backend:?}: same seed, different weights"
+        );
+        assert_eq!(
+            a.log.iter().map(|e| e.train_loss).collect::<Vec<_>>(),
+            b.log.iter().map(|e| e.train_loss).collect::<Vec<_>>()
+        );
+        assert_ne!(
+            a.weights, c.weights,
+            "{backend:?}: the seed changes nothing"
+        );
     }
 }
 
@@ -175,12 +238,19 @@ fn training_is_deterministic_for_a_seed() {
 fn smoke_training_loss_falls() {
     let ws = windows(40);
     // Free-running (ε = 0): the loss is the closed-loop position error, large at first.
-    let cfg = TrainConfig { epochs: 6, schedule: platoon_model::Schedule::AlwaysGenerated, ..small_config(1, Backend::Flex) };
+    let cfg = TrainConfig {
+        epochs: 6,
+        schedule: platoon_model::Schedule::AlwaysGenerated,
+        ..small_config(1, Backend::Flex)
+    };
     let t = train(&cfg, &ws[..32], &ws[32..], &mut |_| {}).unwrap();
     let first = t.log.first().unwrap().train_loss;
     let last = t.log.last().unwrap().train_loss;
     assert!(last < first * 0.8, "loss {first} → {last} did not fall");
-    assert!(t.log.iter().all(|e| e.val_mae_m.is_finite()), "validation ran every epoch");
+    assert!(
+        t.log.iter().all(|e| e.val_mae_m.is_finite()),
+        "validation ran every epoch"
+    );
 }
 
 /// weights → checkpoint → weights is bit-identical, and so are the outputs; and the burn network
@@ -188,22 +258,52 @@ fn smoke_training_loss_falls() {
 #[test]
 fn checkpoint_round_trip_is_bit_identical() {
     let ws = windows(20);
-    let t = train(&small_config(2, Backend::Flex), &ws[..16], &ws[16..], &mut |_| {}).unwrap();
+    let t = train(
+        &small_config(2, Backend::Flex),
+        &ws[..16],
+        &ws[16..],
+        &mut |_| {},
+    )
+    .unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let ck = platoon_lstm::Checkpoint::new("int-lstm", Seconds(0.5), t.norm, t.weights.clone(), serde_json::json!({"test": true}));
+    let ck = platoon_lstm::Checkpoint::new(
+        "int-lstm",
+        Seconds(0.5),
+        t.norm,
+        t.weights.clone(),
+        serde_json::json!({"test": true}),
+    );
     platoon_lstm::checkpoint::save(dir.path(), &ck).unwrap();
     let loaded = platoon_lstm::checkpoint::load(dir.path()).unwrap();
     assert_eq!(loaded.weights, t.weights);
     assert_eq!(loaded.normalizer, t.norm);
     let m1 = LstmModel::new("a", Seconds(0.5), t.norm, t.weights.clone()).unwrap();
     let m2 = loaded.into_model().unwrap();
-    let g1 = generate(&m1, &ws, GenerationOptions { default_length: Metres(4.7) }).unwrap();
-    let g2 = generate(&m2, &ws, GenerationOptions { default_length: Metres(4.7) }).unwrap();
+    let g1 = generate(
+        &m1,
+        &ws,
+        GenerationOptions {
+            default_length: Metres(4.7),
+        },
+    )
+    .unwrap();
+    let g2 = generate(
+        &m2,
+        &ws,
+        GenerationOptions {
+            default_length: Metres(4.7),
+        },
+    )
+    .unwrap();
     assert_eq!(g1, g2, "reloaded model generates other trajectories");
 
     let device = Backend::Flex.device();
     let net = LstmNet::from_weights(&t.weights, &device);
-    assert_eq!(net.to_weights(), t.weights, "burn ↔ weights conversion is lossless");
+    assert_eq!(
+        net.to_weights(),
+        t.weights,
+        "burn ↔ weights conversion is lossless"
+    );
     let _ = net.valid();
 }
 
@@ -214,5 +314,8 @@ fn bernoulli_mask_follows_epsilon() {
     let m = bernoulli_mask([50, 4, 40], 0.3, &mut rng, &Backend::Flex.device());
     let v = platoon_model::net::values(m);
     let frac = v.iter().sum::<f32>() / v.len() as f32;
-    assert!((frac - 0.3).abs() < 0.03, "fraction of actual states {frac}");
+    assert!(
+        (frac - 0.3).abs() < 0.03,
+        "fraction of actual states {frac}"
+    );
 }

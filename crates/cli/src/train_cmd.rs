@@ -1,0 +1,176 @@
+//! `platoon train`: fit an LSTM variant on a split's training windows and save a checkpoint.
+
+use crate::{DataDir, PrepArgs, plots, progress};
+use anyhow::{Context, Result, ensure};
+use platoon_data::split;
+use platoon_lstm::checkpoint::{self, Checkpoint};
+use platoon_model::{Backend, EpochLog, Schedule, TrainConfig, Variant};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Flags of `platoon train`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TrainArgs {
+    /// lstm | lstm-ss | lstm-platoon | int-lstm (the paper's Table IV rows).
+    #[arg(long, default_value = "int-lstm")]
+    pub variant: Variant,
+    /// Decay schedule of ε (always-actual | linear | exponential | inverse-sigmoid |
+    /// always-generated); default: the variant's (always-actual for lstm and lstm-platoon,
+    /// inverse-sigmoid for lstm-ss and int-lstm).
+    #[arg(long)]
+    pub schedule: Option<Schedule>,
+    /// The named split whose training windows are used (its evaluation windows never are).
+    #[arg(long, default_value = "i80-lane2")]
+    pub split: String,
+    #[command(flatten)]
+    pub data: DataDir,
+    #[command(flatten)]
+    pub prep: PrepArgs,
+    /// Training epochs (also the schedules' `epoch` parameter).
+    #[arg(long, default_value_t = 100)]
+    pub epochs: usize,
+    /// Seed of initialisation, shuffling and the scheduled-sampling draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Windows per minibatch.
+    #[arg(long, default_value_t = 32)]
+    pub batch_size: usize,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 1e-3)]
+    pub lr: f64,
+    /// Gradient-norm clipping threshold.
+    #[arg(long, default_value_t = 1.0)]
+    pub clip: f32,
+    /// Hidden sizes of the stacked LSTM layers.
+    #[arg(long, value_delimiter = ',', default_value = "10,10,5")]
+    pub hidden: Vec<usize>,
+    /// burn backend: flex (default, faster here) or ndarray.
+    #[arg(long, default_value = "flex")]
+    pub backend: Backend,
+    /// Use only the first N fit windows and N/4 validation windows (smoke tests).
+    #[arg(long)]
+    pub max_windows: Option<usize>,
+    /// Checkpoint folder to write (weights.safetensors, model.json, training_log.csv,
+    /// training_curve.svg).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs `platoon train`.
+pub fn run(a: &TrainArgs) -> Result<()> {
+    let opts = a.prep.split_options()?;
+    let sp = split::load_split(&a.data.data_dir, &a.split, &opts).with_context(|| {
+        format!(
+            "loading split `{}` from {}",
+            a.split,
+            a.data.data_dir.display()
+        )
+    })?;
+    let (mut fit, mut val) = (sp.fit.clone(), sp.validation.clone());
+    if let Some(n) = a.max_windows {
+        ensure!(n > 0, "--max-windows must be positive");
+        fit.truncate(n);
+        val.truncate((n / 4).max(1));
+    }
+    ensure!(
+        !fit.is_empty(),
+        "split `{}` has no training windows",
+        a.split
+    );
+    let cfg = TrainConfig {
+        variant: a.variant,
+        schedule: a.schedule.unwrap_or(a.variant.default_schedule()),
+        hidden: a.hidden.clone(),
+        epochs: a.epochs,
+        batch_size: a.batch_size,
+        learning_rate: a.lr,
+        clip_norm: a.clip,
+        seed: a.seed,
+        backend: a.backend,
+        dt_s: a.prep.dt,
+    };
+    tracing::info!(
+        variant = %cfg.variant, schedule = %cfg.schedule, fit = fit.len(), validation = val.len(),
+        epochs = cfg.epochs, seed = cfg.seed, backend = cfg.backend.name(), "training"
+    );
+    let pb = progress::epochs(cfg.epochs as u64, cfg.variant.name());
+    let trained = platoon_model::train(&cfg, &fit, &val, &mut |e: &EpochLog| {
+        pb.set_message(format!(
+            "ε {:.2} loss {:.3} m² val MAE {:.2} m",
+            e.epsilon, e.train_loss, e.val_mae_m
+        ));
+        pb.inc(1);
+        tracing::debug!(
+            epoch = e.epoch,
+            epsilon = e.epsilon,
+            loss = e.train_loss,
+            val_mae = e.val_mae_m,
+            "epoch"
+        );
+    })?;
+    pb.finish_and_clear();
+
+    let best = &trained.log[trained.best_epoch - 1];
+    let data_files: Vec<serde_json::Value> = split::tidy_files(&a.data.data_dir)?
+        .iter()
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("ngsim_i80")))
+        .map(|p| json!({"file": p.file_name().and_then(|n| n.to_str()), "bytes": std::fs::metadata(p).map(|m| m.len()).ok()}))
+        .collect();
+    let training = json!({
+        "config": cfg,
+        "split": a.split,
+        "prepare": {"dt_s": a.prep.dt, "window_s": a.prep.window, "train_stride_s": a.prep.train_stride, "smooth_s": a.prep.smooth},
+        "fit_windows": fit.len(),
+        "validation_windows": val.len(),
+        "data_files": data_files,
+        "best_epoch": trained.best_epoch,
+        "best_validation": {"mae_m": best.val_mae_m, "mmaae_m": best.val_mmaae_m, "train_loss": best.train_loss},
+        "seconds_per_epoch": trained.log.iter().map(|e| e.seconds).sum::<f64>() / trained.log.len() as f64,
+        "command": std::env::args().collect::<Vec<_>>().join(" "),
+    });
+    let ck = Checkpoint::new(
+        cfg.variant.name(),
+        platoon_core::Seconds(a.prep.dt),
+        trained.norm,
+        trained.weights.clone(),
+        training,
+    );
+    let hash = checkpoint::save(&a.out, &ck)
+        .with_context(|| format!("saving checkpoint to {}", a.out.display()))?;
+    crate::eval::write_atomically(&a.out.join("training_log.csv"), |w| {
+        writeln!(
+            w,
+            "epoch,epsilon,train_loss_m2,val_mae_m,val_mmaae_m,seconds"
+        )?;
+        for e in &trained.log {
+            writeln!(
+                w,
+                "{},{:.6},{:.6},{:.4},{:.4},{:.3}",
+                e.epoch, e.epsilon, e.train_loss, e.val_mae_m, e.val_mmaae_m, e.seconds
+            )?;
+        }
+        Ok(())
+    })?;
+    plots::training_curve(
+        &a.out.join("training_curve.svg"),
+        &format!("{} ({})", cfg.variant, cfg.schedule),
+        &trained.log,
+        trained.best_epoch,
+    )?;
+    println!(
+        "{} trained {} epochs ({:.2} s/epoch on {}); kept epoch {} (validation MAE {:.2} m, MMaAE {:.2} m)",
+        cfg.variant,
+        cfg.epochs,
+        trained.log.iter().map(|e| e.seconds).sum::<f64>() / trained.log.len() as f64,
+        cfg.backend.name(),
+        trained.best_epoch,
+        best.val_mae_m,
+        best.val_mmaae_m
+    );
+    println!(
+        "checkpoint {} (content hash {})",
+        a.out.display(),
+        &hash[..16.min(hash.len())]
+    );
+    Ok(())
+}
