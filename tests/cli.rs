@@ -191,3 +191,91 @@ fn bad_invocations_fail_with_a_precise_message() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("platoons"), "names the missing folder: {err}");
 }
+
+/// Train a tiny model end to end, evaluate it with the same command users run, and check that
+/// evaluation refuses a model trained at another dt and a checkpoint changed after saving.
+#[test]
+fn train_then_eval_a_checkpoint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = tmp.path().join("m");
+    let stdout = ok(&[
+        "train",
+        "--variant",
+        "int-lstm",
+        "--epochs",
+        "2",
+        "--max-windows",
+        "16",
+        "--seed",
+        "3",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("kept epoch"), "{stdout}");
+    for f in [
+        "weights.safetensors",
+        "model.json",
+        "training_log.csv",
+        "training_curve.svg",
+    ] {
+        assert!(model.join(f).is_file(), "{f} written");
+    }
+    let log = std::fs::read_to_string(model.join("training_log.csv")).unwrap();
+    assert_eq!(
+        log.lines().count(),
+        3,
+        "header + one line per epoch:\n{log}"
+    );
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(model.join("model.json")).unwrap()).unwrap();
+    assert_eq!(meta["training"]["config"]["seed"], 3);
+    assert_eq!(meta["training"]["split"], "i80-lane2");
+
+    let out = tmp.path().join("eval");
+    ok(&[
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["model"], "int-lstm");
+    assert!(m["mae_m"].as_f64().unwrap().is_finite());
+
+    // Another dt than the model was trained at: refused, with both dts named.
+    let o = platoon(&[
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--dt",
+        "0.3",
+        "--out",
+        tmp.path().join("x").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("0.5") && err.contains("0.3"), "{err}");
+
+    // A checkpoint edited after saving: refused.
+    let meta_path = model.join("model.json");
+    let text =
+        std::fs::read_to_string(&meta_path)
+            .unwrap()
+            .replacen("\"dt_s\": 0.5", "\"dt_s\": 0.25", 1);
+    std::fs::write(&meta_path, text).unwrap();
+    let o = platoon(&[
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--out",
+        tmp.path().join("y").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("hash"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

@@ -26,7 +26,7 @@ pub const PAPER_TABLE_IV: &[(&str, f64, f64)] = &[
 pub struct EvalArgs {
     /// The model: `idm` (the paper's Table III parameters), a shipped model (`int-lstm`) or a
     /// checkpoint folder written by `platoon train`.
-    #[arg(long, default_value = "idm")]
+    #[arg(long, default_value = models::SHIPPED_MODEL)]
     pub model: String,
     /// The named split whose evaluation windows are generated.
     #[arg(long, default_value = "i80-lane2")]
@@ -140,26 +140,12 @@ pub fn run(a: EvalArgs) -> Result<()> {
         );
     }
 
-    let generated = generate(
-        model.as_ref(),
-        windows,
-        GenerationOptions {
-            default_length: DEFAULT_VEHICLE_LENGTH,
-        },
-    )?;
-    let errors: Vec<WindowErrors> = windows
-        .iter()
-        .zip(&generated)
-        .map(|(w, g)| WindowErrors::new(w, g))
-        .collect();
-    let metrics = Metrics::from_errors(&errors);
-    let unflagged: Vec<WindowErrors> = windows
-        .iter()
-        .zip(&errors)
-        .filter(|(w, _)| w.flags.is_empty())
-        .map(|(_, e)| e.clone())
-        .collect();
-    let um = Metrics::from_errors(&unflagged);
+    let Scored {
+        generated,
+        errors,
+        metrics,
+        unflagged: um,
+    } = score(model.as_ref(), windows)?;
 
     let mut sources: Vec<&str> = windows.iter().map(|w| w.id.source.as_str()).collect();
     sources.dedup();
@@ -314,8 +300,51 @@ fn print_counts(counts: &[SourceCounts]) {
     }
 }
 
-/// The window whose leader's speed range is largest.
-fn oscillation_window(windows: &[PlatoonWindow]) -> usize {
+/// A model's offline generation of a set of windows, scored.
+pub struct Scored {
+    /// One generated trajectory per window.
+    pub generated: Vec<PlatoonTrajectory>,
+    /// Per-window errors.
+    pub errors: Vec<WindowErrors>,
+    /// Metrics over all windows.
+    pub metrics: Metrics,
+    /// Metrics over the windows without artefact flags.
+    pub unflagged: Metrics,
+}
+
+/// Generates every window with `model` (leader prescribed) and scores it against the record.
+pub fn score(
+    model: &dyn platoon_core::CarFollowingModel,
+    windows: &[PlatoonWindow],
+) -> Result<Scored> {
+    let generated = generate(
+        model,
+        windows,
+        GenerationOptions {
+            default_length: DEFAULT_VEHICLE_LENGTH,
+        },
+    )?;
+    let errors: Vec<WindowErrors> = windows
+        .iter()
+        .zip(&generated)
+        .map(|(w, g)| WindowErrors::new(w, g))
+        .collect();
+    let clean: Vec<WindowErrors> = windows
+        .iter()
+        .zip(&errors)
+        .filter(|(w, _)| w.flags.is_empty())
+        .map(|(_, e)| e.clone())
+        .collect();
+    Ok(Scored {
+        metrics: Metrics::from_errors(&errors),
+        unflagged: Metrics::from_errors(&clean),
+        errors,
+        generated,
+    })
+}
+
+/// The window whose leader's speed range is largest (a traffic oscillation, as in the paper's Fig. 9).
+pub fn oscillation_window(windows: &[PlatoonWindow]) -> usize {
     let range = |w: &PlatoonWindow| {
         let v = &w.v[0];
         let (lo, hi) = v

@@ -8,12 +8,9 @@
 //! are written.
 
 use crate::eval::{PAPER_TABLE_IV, write_atomically};
-use crate::models::DEFAULT_VEHICLE_LENGTH;
 use crate::{DataDir, PrepArgs, plots};
 use anyhow::{Context, Result, bail};
-use platoon_core::{
-    CarFollowingModel, GenerationOptions, Idm, Metrics, PlatoonTrajectory, WindowErrors, generate,
-};
+use platoon_core::{CarFollowingModel, Idm, Metrics, PlatoonTrajectory, WindowErrors};
 use platoon_data::split;
 use platoon_model::{ALL_SCHEDULES, ALL_VARIANTS, Backend, Schedule, Variant};
 use serde::Serialize;
@@ -167,15 +164,9 @@ fn experiment(
     let sp = split::load_split(&a.data.data_dir, &a.split, &opts)?;
     let windows = &sp.eval;
     anyhow::ensure!(!windows.is_empty(), "no evaluation windows");
-    let gopts = GenerationOptions {
-        default_length: DEFAULT_VEHICLE_LENGTH,
-    };
     let score = |model: &dyn CarFollowingModel| -> Result<(Metrics, Metrics, Vec<WindowErrors>, Vec<PlatoonTrajectory>)> {
-        let generated = generate(model, windows, gopts)?;
-        let errors: Vec<WindowErrors> = windows.iter().zip(&generated).map(|(w, g)| WindowErrors::new(w, g)).collect();
-        let clean: Vec<WindowErrors> =
-            windows.iter().zip(&errors).filter(|(w, _)| w.flags.is_empty()).map(|(_, e)| e.clone()).collect();
-        Ok((Metrics::from_errors(&errors), Metrics::from_errors(&clean), errors, generated))
+        let s = crate::eval::score(model, windows)?;
+        Ok((s.metrics, s.unflagged, s.errors, s.generated))
     };
 
     let mut results = Vec::new();
@@ -183,7 +174,7 @@ fn experiment(
     let mut cdf_ae: Vec<(String, Vec<f64>)> = Vec::new();
     let mut cdf_pmaae: Vec<(String, Vec<f64>)> = Vec::new();
     let mut examples: Vec<(String, PlatoonTrajectory, Metrics)> = Vec::new();
-    let chosen = oscillation_index(windows);
+    let chosen = crate::eval::oscillation_window(windows);
     if with_idm {
         let (m, u, e, g) = score(&Idm::paper())?;
         cdf_ae.push(("IDM".into(), Metrics::ae_sorted(&e)));
@@ -346,20 +337,6 @@ fn mean_sd(v: &[f64]) -> String {
     }
     let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
     format!("{m:.2} ± {sd:.2}")
-}
-
-fn oscillation_index(windows: &[platoon_core::PlatoonWindow]) -> usize {
-    let range = |w: &platoon_core::PlatoonWindow| {
-        let (lo, hi) = w.v[0]
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), s| {
-                (l.min(s.get()), h.max(s.get()))
-            });
-        hi - lo
-    };
-    (0..windows.len())
-        .max_by(|&x, &y| range(&windows[x]).total_cmp(&range(&windows[y])))
-        .unwrap_or(0)
 }
 
 /// Whether `dir` holds a checkpoint trained with this run's configuration.

@@ -354,7 +354,11 @@ pub fn train(
             cfg.hidden
         )));
     }
-    if cfg.epochs == 0 || cfg.batch_size == 0 || !(cfg.learning_rate > 0.0) {
+    if cfg.epochs == 0
+        || cfg.batch_size == 0
+        || cfg.learning_rate.is_nan()
+        || cfg.learning_rate <= 0.0
+    {
         return Err(TrainError::Config(
             "epochs, batch size and learning rate must be positive".into(),
         ));
