@@ -343,18 +343,19 @@ pub fn score(
     })
 }
 
-/// The window whose leader's speed range is largest (a traffic oscillation, as in the paper's Fig. 9).
+/// The window whose leader's speed range is largest (a traffic oscillation, as in the paper's
+/// Fig. 9), among the windows without artefact flags when there are any: a position jump in the
+/// record would otherwise look like the largest oscillation.
 pub fn oscillation_window(windows: &[PlatoonWindow]) -> usize {
     let range = |w: &PlatoonWindow| {
-        let v = &w.v[0];
-        let (lo, hi) = v
+        let (lo, hi) = w.v[0]
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
-                (lo.min(s.get()), hi.max(s.get()))
-            });
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.get()), hi.max(s.get())));
         hi - lo
     };
+    let any_clean = windows.iter().any(|w| w.flags.is_empty());
     (0..windows.len())
+        .filter(|&k| !any_clean || windows[k].flags.is_empty())
         .max_by(|&a, &b| range(&windows[a]).total_cmp(&range(&windows[b])))
         .unwrap_or(0)
 }

@@ -258,6 +258,21 @@ fn experiment(
             paper.map_or("–".into(), |p| format!("{:.1}", p.1)),
         ));
     }
+    // Pair training and platoon training differ only in what the leader input is when generated
+    // states are fed; with ε = 1 nothing generated is fed, so the two compute the same thing.
+    let same = |a: &str, b: &str| {
+        let ra: Vec<f64> = results.iter().filter(|r| r.variant == a).map(|r| r.mae_m).collect();
+        let rb: Vec<f64> = results.iter().filter(|r| r.variant == b).map(|r| r.mae_m).collect();
+        !ra.is_empty() && ra == rb
+    };
+    if name == "table4" && same("lstm", "lstm-platoon") {
+        md.push_str(
+            "\nThe LSTM and LSTM + platoon-level training rows are identical, seed by seed (the same weights): \
+             with ε = 1 every input is the recorded state, so platoon-level training (Algorithm 2 with b_t = 1) \
+             computes exactly what pair training (Algorithm 1) computes on the same platoons. Platoon-level \
+             training only differs once generated states are fed, as in Int-LSTM.\n",
+        );
+    }
     md.push_str(&format!(
         "\nMade by `platoon experiment {name} --seeds {} --epochs {} --jobs {} --backend {} --out {}`{}.\n",
         a.seeds,

@@ -324,7 +324,15 @@ fn write_temp(
         path: dir.join(name),
         source,
     };
-    let mut tmp = tempfile::Builder::new()
+    // Temporary files are created owner-only; a checkpoint is meant to be read by others (a
+    // server running as another user, a container), so it gets the usual rw-r--r--.
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    let mut tmp = builder
         .prefix(&format!(".{name}."))
         .suffix(".tmp")
         .tempfile_in(dir)
