@@ -279,3 +279,29 @@ fn train_then_eval_a_checkpoint() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// The shipped model is the default of `eval`, loads with its content hash checked, and generates
+/// the evaluation platoons closer to the record than IDM does, on both of the paper's metrics.
+#[test]
+fn shipped_int_lstm_beats_idm() {
+    let tmp = tempfile::tempdir().unwrap();
+    let read = |dir: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap()
+    };
+    let (lstm, idm) = (tmp.path().join("lstm"), tmp.path().join("idm"));
+    ok(&["eval", "--out", lstm.to_str().unwrap()]);
+    ok(&["eval", "--model", "idm", "--out", idm.to_str().unwrap()]);
+    let (l, i) = (read(&lstm), read(&idm));
+    assert_eq!(
+        l["model"], "int-lstm",
+        "eval's default model is the shipped Int-LSTM"
+    );
+    assert_eq!(l["windows"], i["windows"]);
+    for metric in ["mae_m", "mmaae_m"] {
+        let (a, b) = (l[metric].as_f64().unwrap(), i[metric].as_f64().unwrap());
+        assert!(
+            a < b,
+            "shipped int-lstm {metric} {a} is not below IDM's {b}"
+        );
+    }
+}

@@ -350,7 +350,9 @@ pub fn oscillation_window(windows: &[PlatoonWindow]) -> usize {
     let range = |w: &PlatoonWindow| {
         let (lo, hi) = w.v[0]
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.get()), hi.max(s.get())));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+                (lo.min(s.get()), hi.max(s.get()))
+            });
         hi - lo
     };
     let any_clean = windows.iter().any(|w| w.flags.is_empty());

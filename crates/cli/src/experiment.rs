@@ -261,8 +261,16 @@ fn experiment(
     // Pair training and platoon training differ only in what the leader input is when generated
     // states are fed; with ε = 1 nothing generated is fed, so the two compute the same thing.
     let same = |a: &str, b: &str| {
-        let ra: Vec<f64> = results.iter().filter(|r| r.variant == a).map(|r| r.mae_m).collect();
-        let rb: Vec<f64> = results.iter().filter(|r| r.variant == b).map(|r| r.mae_m).collect();
+        let ra: Vec<f64> = results
+            .iter()
+            .filter(|r| r.variant == a)
+            .map(|r| r.mae_m)
+            .collect();
+        let rb: Vec<f64> = results
+            .iter()
+            .filter(|r| r.variant == b)
+            .map(|r| r.mae_m)
+            .collect();
         !ra.is_empty() && ra == rb
     };
     if name == "table4" && same("lstm", "lstm-platoon") {
