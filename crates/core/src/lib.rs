@@ -41,6 +41,7 @@ pub mod kinematics;
 pub mod metrics;
 pub mod model;
 pub mod platoon;
+pub mod rng;
 pub mod units;
 
 pub use generate::{GenerateError, GenerationOptions, generate};

@@ -68,14 +68,14 @@ pub fn bench_model() -> LstmModel {
 
 /// Plausible random inputs: v in [0, 30) m/s, Δv in [−3, 3) m/s, Δx in [5, 60) m.
 pub fn bench_inputs(n: usize, seed: u64) -> Vec<FollowerInput> {
-    let mut rng = SplitMix64(seed);
+    let mut rng = SplitMix64::new(seed);
     (0..n)
         .map(|_| {
-            let v = 30.0 * rng.unit();
+            let v = 30.0 * rng.next_f64();
             FollowerInput {
                 speed: MetresPerSecond(v),
-                leader_speed: MetresPerSecond(v + 6.0 * rng.unit() - 3.0),
-                spacing: Metres(5.0 + 55.0 * rng.unit()),
+                leader_speed: MetresPerSecond(v + 6.0 * rng.next_f64() - 3.0),
+                spacing: Metres(5.0 + 55.0 * rng.next_f64()),
                 leader_length: Metres(4.5),
             }
         })
@@ -155,7 +155,7 @@ const PEAK_COLS: usize = 64;
 /// target has FMA, which the default x86-64 target does not); the best of the samples taken
 /// within `budget` is returned.
 pub fn mul_add_peak(budget: Duration) -> Peak {
-    let mut rng = SplitMix64(7);
+    let mut rng = SplitMix64::new(7);
     let w: Vec<[f32; PEAK_ROWS]> = (0..PEAK_COLS)
         .map(|_| std::array::from_fn(|_| rng.uniform(1e-3)))
         .collect();

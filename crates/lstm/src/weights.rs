@@ -241,7 +241,7 @@ impl LstmWeights {
     /// Random weights for tests and benchmarks, deterministic in `seed`: every value uniform in
     /// `±1/√H` of its layer (PyTorch's LSTM initialisation), the head in `±1/√H_L`.
     pub fn random(hidden: &[usize], seed: u64) -> Self {
-        let mut rng = SplitMix64(seed);
+        let mut rng = SplitMix64::new(seed);
         let mut input = INPUTS;
         let mut layers = Vec::with_capacity(hidden.len());
         for &h in hidden {
@@ -284,30 +284,7 @@ fn check(tensor: &str, shape: &[usize], data: &[f32]) -> Result<(), WeightsError
     Ok(())
 }
 
-/// A tiny deterministic generator (SplitMix64) for test and benchmark data.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in `[−a, a)`, as `f32`.
-    pub fn uniform(&mut self, a: f32) -> f32 {
-        ((2.0 * self.unit() - 1.0) * f64::from(a)) as f32
-    }
-}
+pub use platoon_core::rng::SplitMix64;
 
 #[cfg(test)]
 mod tests {

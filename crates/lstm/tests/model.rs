@@ -77,13 +77,17 @@ fn one_step_by_hand() {
 fn random_inputs(rng: &mut SplitMix64, n: usize) -> Vec<FollowerInput> {
     (0..n)
         .map(|i| {
-            let v = 35.0 * rng.unit();
+            let v = 35.0 * rng.next_f64();
             // Mostly plausible traffic, a few extremes (standstill, huge spacing, fast closing).
             match i % 17 {
                 0 => input(0.0, 0.0, 2.0),
                 1 => input(v, v + 15.0, 250.0),
                 2 => input(v, 0.0, 3.0),
-                _ => input(v, v + 6.0 * rng.unit() - 3.0, 4.0 + 80.0 * rng.unit()),
+                _ => input(
+                    v,
+                    v + 6.0 * rng.next_f64() - 3.0,
+                    4.0 + 80.0 * rng.next_f64(),
+                ),
             }
         })
         .collect()
@@ -114,7 +118,7 @@ fn fast_matches_reference() {
         (&[3, 6], &[2, 4, 17]),
         (&[16, 2, 9, 4], &[3, 8, 33]),
     ];
-    let mut rng = SplitMix64(11);
+    let mut rng = SplitMix64::new(11);
     for &(hidden, ns) in cases {
         // Larger weights than the default init push the gates into saturation too.
         let mut m_weights = LstmWeights::random(hidden, 5);

@@ -11,7 +11,6 @@
 //! Backends are chosen at run time ([`train::Backend`]): burn's `flex` and `ndarray` CPU backends.
 
 pub mod net;
-pub mod rng;
 pub mod rollout;
 pub mod schedule;
 pub mod train;

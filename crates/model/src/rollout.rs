@@ -147,7 +147,7 @@ pub fn position_mse(x_gen: Tensor<3>, batch: &RolloutBatch) -> Tensor<1> {
 pub fn bernoulli_mask(
     dims: [usize; 3],
     epsilon: f64,
-    rng: &mut crate::rng::SplitMix64,
+    rng: &mut platoon_core::rng::SplitMix64,
     device: &Device,
 ) -> Tensor<3> {
     let n = dims.iter().product();

@@ -18,13 +18,13 @@
 //! windows. The weights of the epoch with the lowest validation MAE are returned.
 
 use crate::net::LstmNet;
-use crate::rng::SplitMix64;
 use crate::rollout::{RolloutBatch, bernoulli_mask, position_mse, rollout};
 use crate::schedule::Schedule;
 use burn::grad_clipping::GradientClippingConfig;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::Device;
+use platoon_core::rng::SplitMix64;
 use platoon_core::{
     GenerationOptions, Metres, Metrics, PlatoonWindow, Seconds, WindowErrors, generate,
 };

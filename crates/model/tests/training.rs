@@ -310,7 +310,7 @@ fn checkpoint_round_trip_is_bit_identical() {
 /// Scheduled sampling's draws follow ε: about ε of the mask is ones.
 #[test]
 fn bernoulli_mask_follows_epsilon() {
-    let mut rng = platoon_model::rng::SplitMix64::new(9);
+    let mut rng = platoon_core::rng::SplitMix64::new(9);
     let m = bernoulli_mask([50, 4, 40], 0.3, &mut rng, &Backend::Flex.device());
     let v = platoon_model::net::values(m);
     let frac = v.iter().sum::<f32>() / v.len() as f32;

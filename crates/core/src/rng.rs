@@ -1,4 +1,5 @@
-//! A small seeded generator (SplitMix64) for shuffling and the scheduled-sampling draws.
+//! A small seeded generator (SplitMix64): training's shuffles and scheduled-sampling draws, and
+//! test and benchmark data.
 //!
 //! Training must be reproducible bit for bit from its seed: every random choice outside burn's
 //! parameter initialisation comes from here, in a fixed order, so the same seed and backend give
@@ -24,6 +25,10 @@ impl SplitMix64 {
     /// Uniform in [0, 1).
     pub fn next_f64(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    /// Uniform in `[−a, a)`, as `f32`.
+    pub fn uniform(&mut self, a: f32) -> f32 {
+        ((2.0 * self.next_f64() - 1.0) * f64::from(a)) as f32
     }
     /// Uniform in `0..n` (n > 0).
     pub fn below(&mut self, n: usize) -> usize {
