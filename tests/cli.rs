@@ -305,3 +305,60 @@ fn shipped_int_lstm_beats_idm() {
         );
     }
 }
+
+/// `platoon serve` as an operator runs it: it binds a free port, prints where it listens,
+/// answers on the metrics endpoint, and stops cleanly (exit 0) on SIGTERM; a configuration that
+/// would expose it without a token is refused before anything binds.
+#[test]
+fn serve_starts_reports_its_address_and_stops_on_sigterm() {
+    use std::io::{BufRead, BufReader, Read, Write};
+    let out = platoon(&["serve", "--listen", "0.0.0.0:0", "--metrics-listen", "off"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not a loopback address") && err.contains("--token"),
+        "{err}"
+    );
+    let out = platoon(&["serve", "--model", "/nonexistent/model"]);
+    assert!(!out.status.success());
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_platoon"))
+        .args([
+            "serve",
+            "--listen",
+            "127.0.0.1:0",
+            "--metrics-listen",
+            "127.0.0.1:0",
+        ])
+        .env("PLATOON_LOG", "warn")
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("start platoon serve");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    // "listening grpc=127.0.0.1:PORT metrics=127.0.0.1:PORT"
+    let field = |k: &str| -> std::net::SocketAddr {
+        line.split_whitespace()
+            .find_map(|w| w.strip_prefix(k))
+            .unwrap_or_else(|| panic!("no {k} in {line:?}"))
+            .parse()
+            .unwrap()
+    };
+    let (grpc, metrics) = (field("grpc="), field("metrics="));
+    assert_ne!(grpc.port(), 0);
+    std::net::TcpStream::connect(grpc).expect("gRPC port accepts connections");
+    let mut m = std::net::TcpStream::connect(metrics).unwrap();
+    m.write_all(b"GET /metrics HTTP/1.1\r\n\r\n").unwrap();
+    let mut body = String::new();
+    m.read_to_string(&mut body).unwrap();
+    assert!(body.contains("platoon_sessions_active 0"), "{body}");
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let exit = child.wait().unwrap();
+    assert!(exit.success(), "serve exited with {exit} on SIGTERM");
+}

@@ -17,6 +17,9 @@ use std::time::{Duration, Instant};
 /// Benchmarks.
 #[derive(clap::Subcommand, Debug)]
 pub enum BenchCommand {
+    /// The gRPC server under load from its own Rust client: S sessions × N vehicles, unary
+    /// calls or one stream per session; p50/p99 round-trip latency per step and vehicle-steps/s.
+    Server(Box<crate::bench_server::BenchServerArgs>),
     /// Raw-NGSIM parse throughput (MB/s of CSV text and rows/s), gzip and plain, beside the
     /// floor of merely inflating or reading the same bytes.
     Ngsim {
@@ -70,6 +73,7 @@ pub enum BenchCommand {
 /// Runs a benchmark.
 pub fn run(c: BenchCommand) -> Result<()> {
     match c {
+        BenchCommand::Server(a) => crate::bench_server::run(&a),
         BenchCommand::Ngsim {
             input,
             data,

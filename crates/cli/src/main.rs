@@ -5,12 +5,14 @@
 
 mod bench;
 mod bench_inference;
+mod bench_server;
 mod data_cmd;
 mod eval;
 mod experiment;
 mod models;
 mod plots;
 mod progress;
+mod serve_cmd;
 mod train_cmd;
 
 use clap::{Parser, Subcommand};
@@ -25,6 +27,9 @@ struct Cli {
     /// Log filter (tracing's `RUST_LOG` syntax), e.g. `debug` or `platoon_data=trace`.
     #[arg(long, global = true, env = "PLATOON_LOG", default_value = "info")]
     log: String,
+    /// Log format on stderr: `text` for people, `json` (one object per line) for log collectors.
+    #[arg(long, global = true, env = "PLATOON_LOG_FORMAT", default_value = "text", value_parser = ["text", "json"])]
+    log_format: String,
     #[command(subcommand)]
     command: Command,
 }
@@ -49,7 +54,15 @@ enum Command {
     /// markdown table beside the paper's numbers, and the plots.
     #[command(subcommand)]
     Experiment(experiment::ExperimentCommand),
-    /// Measure throughput (raw NGSIM parsing, offline generation) and print a table.
+    /// Serve a model over gRPC to simulators (SUMO through the bridge, or any gRPC client).
+    ///
+    /// One session per simulation; once per simulation step the client sends every vehicle it
+    /// drives (columnar arrays) and gets one acceleration each; the server keeps each vehicle's
+    /// LSTM state. gRPC health and reflection are on; Prometheus metrics on --metrics-listen.
+    /// The contract: proto/platoon/v1/car_following.proto. Stops gracefully on SIGINT/SIGTERM.
+    Serve(Box<serve_cmd::ServeArgs>),
+    /// Measure throughput (raw NGSIM parsing, offline generation, inference, the gRPC server)
+    /// and print a table.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
 }
@@ -114,17 +127,22 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    tracing_subscriber::fmt()
+    let fmt = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
-        .with_target(false)
-        .init();
+        .with_target(false);
+    if cli.log_format == "json" {
+        fmt.json().init();
+    } else {
+        fmt.init();
+    }
     let result = match cli.command {
         Command::Data(c) => data_cmd::run(c),
         Command::Eval(a) => eval::run(a),
         Command::Bench(c) => bench::run(c),
         Command::Train(a) => train_cmd::run(&a),
         Command::Experiment(c) => experiment::run(c),
+        Command::Serve(a) => serve_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,657 @@
+//! One simulation's state: the per-vehicle model state, the step counter, the last answer.
+//!
+//! A [`Session`] is plain data behind a mutex; it knows nothing of the network. [`Session::step`]
+//! validates a whole request before it changes anything, so a refused request leaves the session
+//! exactly as it was, and after validation nothing can fail: a step is applied whole or not at all.
+//!
+//! State layout: `state` is `[rows.len(), state_len]` (`f32`), one row per held vehicle. Rows are
+//! kept in the order of the last request, so a simulator that sends its vehicles in the same order
+//! every step (SUMO does) is stepped in place; any other order, an ended vehicle or an eviction
+//! rebuilds the layout once.
+
+use crate::metrics::Metrics;
+use crate::pb::{StepRequest, StepResponse};
+use crate::served::{DEFAULT_LEADER_LENGTH, FREE_ROAD_SPACING, ServedModel};
+use platoon_core::{FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared, Seconds};
+use std::collections::HashMap;
+use std::hash::{BuildHasher, Hasher};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tonic::Status;
+
+/// The optional safety layer of a session (all off by default). See `SafetyLimits` in the proto.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Safety {
+    /// a ≤ this (m/s²).
+    pub max_accel: Option<f64>,
+    /// a ≥ −this (m/s²).
+    pub max_decel: Option<f64>,
+    /// a ≥ −v/dt.
+    pub no_negative_speed: bool,
+    /// Keep the next bumper gap ≥ this (m), assuming the leader keeps its speed.
+    pub collision_min_gap: Option<f64>,
+}
+
+impl Safety {
+    /// Whether any limit is set.
+    pub fn any(&self) -> bool {
+        self.max_accel.is_some()
+            || self.max_decel.is_some()
+            || self.no_negative_speed
+            || self.collision_min_gap.is_some()
+    }
+
+    /// Applies the limits to one acceleration. Order: the collision cap first (it may ask for
+    /// any deceleration), then the bounds (what the vehicle can do), then the no-negative-speed
+    /// floor (braking below zero speed is never useful). Returns the acceleration and whether it
+    /// changed.
+    pub fn apply(&self, a: f64, inp: &FollowerInput, has_leader: bool, dt: f64) -> (f64, bool) {
+        let mut out = a;
+        let v = inp.speed.get();
+        if let (Some(min_gap), true) = (self.collision_min_gap, has_leader) {
+            // gap' = gap + v_l·dt − (v + a·dt)·dt ≥ min_gap
+            let cap =
+                (inp.gap().get() - min_gap + inp.leader_speed.get() * dt) / (dt * dt) - v / dt;
+            out = out.min(cap);
+        }
+        if let Some(m) = self.max_accel {
+            out = out.min(m);
+        }
+        if let Some(m) = self.max_decel {
+            out = out.max(-m);
+        }
+        if self.no_negative_speed {
+            out = out.max(-v / dt);
+        }
+        (out, out != a)
+    }
+}
+
+/// What a session was opened with.
+#[derive(Clone, Copy, Debug)]
+pub struct SessionOptions {
+    /// The simulation step.
+    pub dt: Seconds,
+    /// The safety layer.
+    pub safety: Safety,
+    /// Free a vehicle not stepped for this long.
+    pub vehicle_idle: Duration,
+    /// Close the session when idle for this long.
+    pub session_idle: Duration,
+    /// Most vehicles held at once.
+    pub max_vehicles: usize,
+}
+
+/// A fast hasher for vehicle ids, keyed per session so ids cannot be chosen to collide.
+#[derive(Clone, Copy)]
+struct IdHashBuilder(u64);
+
+struct IdHasher(u64);
+
+impl Hasher for IdHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u64(u64::from(*b));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        // splitmix64's finaliser of (key ⊕ x): a bijection that mixes every bit.
+        let mut z = (self.0 ^ x).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        self.0 = z ^ (z >> 31);
+    }
+}
+
+impl BuildHasher for IdHashBuilder {
+    type Hasher = IdHasher;
+    fn build_hasher(&self) -> IdHasher {
+        IdHasher(self.0)
+    }
+}
+
+type IdMap<V> = HashMap<u64, V, IdHashBuilder>;
+
+/// The last applied step, kept to answer a retry.
+struct Applied {
+    request: StepRequest,
+    response: StepResponse,
+}
+
+/// One simulation.
+pub struct Session {
+    id: String,
+    model: Arc<ServedModel>,
+    opts: SessionOptions,
+    state_len: usize,
+    /// Vehicle id → row.
+    index: IdMap<usize>,
+    /// Row → (vehicle id, when last stepped).
+    rows: Vec<(u64, Instant)>,
+    /// `[rows.len() * state_len]`.
+    state: Vec<f32>,
+    last: Option<Applied>,
+    steps: u64,
+    last_active: Instant,
+    metrics: Arc<Metrics>,
+    /// Set by [`Session::release`]: a request that looked the session up just before it was
+    /// closed must not bring it back to life.
+    closed: bool,
+    // Scratch buffers, reused between steps.
+    seen: IdMap<usize>,
+    request_rows: Vec<Option<usize>>,
+    inputs: Vec<FollowerInput>,
+    accel: Vec<MetresPerSecondSquared>,
+}
+
+impl std::fmt::Debug for Session {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Session")
+            .field("id", &self.id)
+            .field("vehicles", &self.rows.len())
+            .field("steps", &self.steps)
+            .finish()
+    }
+}
+
+fn invalid(msg: String) -> Status {
+    Status::invalid_argument(msg)
+}
+
+/// `name[i] = value` must be finite and ≥ 0 (or > 0 when `positive`).
+fn check_value(name: &str, i: usize, x: f64, positive: bool) -> Result<(), Status> {
+    let ok = x.is_finite() && if positive { x > 0.0 } else { x >= 0.0 };
+    if ok {
+        Ok(())
+    } else {
+        let need = if positive { "> 0" } else { "≥ 0" };
+        Err(invalid(format!(
+            "{name}[{i}] = {x}: must be finite and {need}"
+        )))
+    }
+}
+
+impl Session {
+    /// A new session with no vehicles.
+    pub fn new(
+        id: String,
+        model: Arc<ServedModel>,
+        opts: SessionOptions,
+        metrics: Arc<Metrics>,
+    ) -> Self {
+        let key = crate::random_u64();
+        let state_len = model.model().state_len();
+        Self {
+            id,
+            model,
+            opts,
+            state_len,
+            index: HashMap::with_hasher(IdHashBuilder(key)),
+            rows: Vec::new(),
+            state: Vec::new(),
+            last: None,
+            steps: 0,
+            last_active: Instant::now(),
+            metrics,
+            closed: false,
+            seen: HashMap::with_hasher(IdHashBuilder(key.rotate_left(17))),
+            request_rows: Vec::new(),
+            inputs: Vec::new(),
+            accel: Vec::new(),
+        }
+    }
+
+    /// The session id.
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    /// The options it was opened with.
+    pub fn options(&self) -> &SessionOptions {
+        &self.opts
+    }
+
+    /// The model it is pinned to.
+    pub fn model(&self) -> &Arc<ServedModel> {
+        &self.model
+    }
+
+    /// Vehicles whose state is held.
+    pub fn vehicles(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Steps applied.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// When the session last answered a request.
+    pub fn last_active(&self) -> Instant {
+        self.last_active
+    }
+
+    /// A copy of one vehicle's state row (for tests and debugging).
+    pub fn vehicle_state(&self, id: u64) -> Option<Vec<f32>> {
+        let row = *self.index.get(&id)?;
+        Some(self.state[row * self.state_len..(row + 1) * self.state_len].to_vec())
+    }
+
+    /// Validates `req` whole, then applies it: frees `ended_ids`, advances every vehicle by one
+    /// step, applies the safety layer. A retry of the last step returns the stored answer.
+    pub fn step(&mut self, req: StepRequest, now: Instant) -> Result<StepResponse, Status> {
+        if self.closed {
+            return Err(Status::not_found(format!(
+                "session_id {:?} was closed",
+                self.id
+            )));
+        }
+        let n = req.vehicle_ids.len();
+        // Shapes first: everything else indexes by them.
+        for (name, len) in [
+            ("speed_mps", req.speed_mps.len()),
+            ("leader_speed_mps", req.leader_speed_mps.len()),
+            ("spacing_m", req.spacing_m.len()),
+        ] {
+            if len != n {
+                return Err(invalid(format!(
+                    "{name} has {len} values but vehicle_ids has {n}: the arrays are parallel"
+                )));
+            }
+        }
+        for (name, len) in [
+            ("leader_length_m", req.leader_length_m.len()),
+            ("has_leader", req.has_leader.len()),
+        ] {
+            if len != 0 && len != n {
+                return Err(invalid(format!(
+                    "{name} has {len} values but vehicle_ids has {n}: give one per vehicle or none"
+                )));
+            }
+        }
+        if n > self.opts.max_vehicles {
+            return Err(Status::resource_exhausted(format!(
+                "vehicle_ids has {n} vehicles; this session allows at most {}",
+                self.opts.max_vehicles
+            )));
+        }
+
+        // Order: the first step may have any index, then each must follow the last.
+        if let Some(last) = &self.last {
+            let prev = last.request.step_index;
+            if req.step_index == prev {
+                return if same_inputs(&last.request, &req) {
+                    self.last_active = now;
+                    self.metrics.retries.inc();
+                    Ok(last.response.clone())
+                } else {
+                    Err(Status::failed_precondition(format!(
+                        "step_index {prev} was already applied with different inputs; \
+                         the next step is {}",
+                        prev + 1
+                    )))
+                };
+            }
+            if Some(req.step_index) != prev.checked_add(1) {
+                return Err(Status::failed_precondition(format!(
+                    "step_index {} is out of order: the next step is {} (or {prev} to retry the last one)",
+                    req.step_index,
+                    prev.wrapping_add(1)
+                )));
+            }
+        }
+
+        // Values.
+        let has_leader = |i: usize| req.has_leader.get(i).copied().unwrap_or(true);
+        for i in 0..n {
+            check_value("speed_mps", i, req.speed_mps[i], false)?;
+            if has_leader(i) {
+                check_value("leader_speed_mps", i, req.leader_speed_mps[i], false)?;
+                check_value("spacing_m", i, req.spacing_m[i], false)?;
+            }
+            if let Some(&l) = req.leader_length_m.get(i) {
+                check_value("leader_length_m", i, l, true)?;
+            }
+        }
+
+        // Ids: no duplicates; ended ids not stepped; the vehicle limit after the step.
+        self.seen.clear();
+        self.request_rows.clear();
+        let mut new_vehicles = 0usize;
+        for (i, &id) in req.vehicle_ids.iter().enumerate() {
+            if let Some(first) = self.seen.insert(id, i) {
+                return Err(invalid(format!(
+                    "vehicle_ids[{i}] = {id} repeats vehicle_ids[{first}]: each vehicle at most once per step"
+                )));
+            }
+            let row = self.index.get(&id).copied();
+            new_vehicles += usize::from(row.is_none());
+            self.request_rows.push(row);
+        }
+        let mut ended_known = 0usize;
+        for (j, id) in req.ended_ids.iter().enumerate() {
+            if let Some(i) = self.seen.get(id) {
+                return Err(invalid(format!(
+                    "ended_ids[{j}] = {id} is also stepped as vehicle_ids[{i}]"
+                )));
+            }
+            ended_known += usize::from(self.index.contains_key(id));
+        }
+        // Duplicates within ended_ids would be counted twice; count distinct known ones.
+        if ended_known > 0 && req.ended_ids.len() > 1 {
+            let mut distinct: Vec<u64> = req
+                .ended_ids
+                .iter()
+                .copied()
+                .filter(|id| self.index.contains_key(id))
+                .collect();
+            distinct.sort_unstable();
+            distinct.dedup();
+            ended_known = distinct.len();
+        }
+        let after = self.rows.len() - ended_known + new_vehicles;
+        if after > self.opts.max_vehicles {
+            return Err(Status::resource_exhausted(format!(
+                "this step would hold {after} vehicles ({new_vehicles} new); \
+                 this session allows at most {}",
+                self.opts.max_vehicles
+            )));
+        }
+
+        // ---- Validated: from here on nothing fails. ----
+        let before = self.rows.len();
+        let ended_freed = ended_known;
+        if ended_known > 0 {
+            let ended: Vec<u64> = req.ended_ids.clone();
+            self.remove_vehicles(|id| ended.contains(&id));
+            for r in self.request_rows.iter_mut() {
+                *r = None;
+            }
+            for (i, id) in req.vehicle_ids.iter().enumerate() {
+                self.request_rows[i] = self.index.get(id).copied();
+            }
+        }
+        self.arrange(&req.vehicle_ids, now);
+
+        // Inputs in request order = row order 0..n.
+        self.inputs.clear();
+        for i in 0..n {
+            let speed = MetresPerSecond(req.speed_mps[i]);
+            let leader_length = Metres(
+                req.leader_length_m
+                    .get(i)
+                    .copied()
+                    .unwrap_or(DEFAULT_LEADER_LENGTH.get()),
+            );
+            let (leader_speed, spacing) = if has_leader(i) {
+                (
+                    MetresPerSecond(req.leader_speed_mps[i]),
+                    Metres(req.spacing_m[i]),
+                )
+            } else {
+                (speed, FREE_ROAD_SPACING)
+            };
+            self.inputs.push(FollowerInput {
+                speed,
+                leader_speed,
+                spacing,
+                leader_length,
+            });
+        }
+        self.accel.clear();
+        self.accel.resize(n, MetresPerSecondSquared::ZERO);
+        let sl = self.state_len;
+        self.model
+            .model()
+            .step(&self.inputs, &mut self.state[..n * sl], &mut self.accel);
+
+        let dt = self.opts.dt.get();
+        let safety = self.opts.safety;
+        let mut acceleration = Vec::with_capacity(n);
+        let mut limited = Vec::with_capacity(n);
+        let mut limited_count = 0u64;
+        for i in 0..n {
+            let a = self.accel[i].get();
+            if safety.any() {
+                let (a2, hit) = safety.apply(a, &self.inputs[i], has_leader(i), dt);
+                acceleration.push(a2);
+                limited.push(hit);
+                limited_count += u64::from(hit);
+            } else {
+                acceleration.push(a);
+                limited.push(false);
+            }
+        }
+        let response = StepResponse {
+            step_index: req.step_index,
+            acceleration_mps2: acceleration,
+            limited,
+            new_vehicles: new_vehicles as u32,
+            ended_freed: ended_freed as u32,
+        };
+        self.metrics
+            .vehicles_active
+            .add(self.rows.len() as i64 - before as i64);
+        self.metrics.vehicle_steps.add(n as u64);
+        self.metrics.limited.add(limited_count);
+        self.steps += 1;
+        self.last_active = now;
+        self.last = Some(Applied {
+            request: req,
+            response: response.clone(),
+        });
+        Ok(response)
+    }
+
+    /// Makes rows `0..ids.len()` hold `ids` in order (new vehicles with zero state), the other
+    /// held vehicles after them, and stamps the stepped ones with `now`. `request_rows[i]` is
+    /// the current row of `ids[i]`, or `None` for a new vehicle.
+    fn arrange(&mut self, ids: &[u64], now: Instant) {
+        let sl = self.state_len;
+        let in_place = self.request_rows.iter().enumerate().all(|(i, r)| match r {
+            Some(row) => *row == i,
+            None => i >= self.rows.len(),
+        });
+        if in_place {
+            for (i, &id) in ids.iter().enumerate() {
+                if i < self.rows.len() {
+                    self.rows[i].1 = now;
+                } else {
+                    self.index.insert(id, i);
+                    self.rows.push((id, now));
+                }
+            }
+            self.state.resize(self.rows.len() * sl, 0.0);
+            return;
+        }
+        let mut rows = Vec::with_capacity(self.rows.len().max(ids.len()));
+        let mut state = Vec::with_capacity(self.state.len().max(ids.len() * sl));
+        for (i, &id) in ids.iter().enumerate() {
+            rows.push((id, now));
+            match self.request_rows[i] {
+                Some(r) => state.extend_from_slice(&self.state[r * sl..(r + 1) * sl]),
+                None => state.resize(state.len() + sl, 0.0),
+            }
+        }
+        let mut stepped = vec![false; self.rows.len()];
+        for r in self.request_rows.iter().flatten() {
+            stepped[*r] = true;
+        }
+        for (r, &(id, seen)) in self.rows.iter().enumerate() {
+            if !stepped[r] {
+                rows.push((id, seen));
+                state.extend_from_slice(&self.state[r * sl..(r + 1) * sl]);
+            }
+        }
+        self.index.clear();
+        for (r, &(id, _)) in rows.iter().enumerate() {
+            self.index.insert(id, r);
+        }
+        self.rows = rows;
+        self.state = state;
+    }
+
+    /// Frees every vehicle for which `drop` is true, keeping the others in order.
+    fn remove_vehicles(&mut self, drop: impl Fn(u64) -> bool) -> usize {
+        let sl = self.state_len;
+        let mut kept_rows = Vec::with_capacity(self.rows.len());
+        let mut kept_state = Vec::with_capacity(self.state.len());
+        for (r, &(id, seen)) in self.rows.iter().enumerate() {
+            if !drop(id) {
+                kept_rows.push((id, seen));
+                kept_state.extend_from_slice(&self.state[r * sl..(r + 1) * sl]);
+            }
+        }
+        let removed = self.rows.len() - kept_rows.len();
+        self.index.clear();
+        for (r, &(id, _)) in kept_rows.iter().enumerate() {
+            self.index.insert(id, r);
+        }
+        self.rows = kept_rows;
+        self.state = kept_state;
+        removed
+    }
+
+    /// Frees the vehicles not stepped for the session's vehicle timeout; returns how many.
+    pub fn evict_idle_vehicles(&mut self, now: Instant) -> usize {
+        let timeout = self.opts.vehicle_idle;
+        let stale: Vec<u64> = self
+            .rows
+            .iter()
+            .filter(|(_, seen)| now.saturating_duration_since(*seen) > timeout)
+            .map(|(id, _)| *id)
+            .collect();
+        if stale.is_empty() {
+            return 0;
+        }
+        let removed = self.remove_vehicles(|id| stale.contains(&id));
+        self.metrics.vehicles_active.add(-(removed as i64));
+        removed
+    }
+
+    /// Releases the session's vehicles from the gauges (on close or eviction).
+    pub fn release(&mut self) {
+        self.closed = true;
+        self.metrics.vehicles_active.add(-(self.rows.len() as i64));
+        self.rows.clear();
+        self.state.clear();
+        self.index.clear();
+    }
+}
+
+/// Whether two requests carry the same inputs (everything but the session id). Floats are
+/// compared bit for bit: a retry sends the same message again.
+fn same_inputs(a: &StepRequest, b: &StepRequest) -> bool {
+    fn bits(x: &[f64]) -> impl Iterator<Item = u64> + '_ {
+        x.iter().map(|v| v.to_bits())
+    }
+    a.step_index == b.step_index
+        && a.vehicle_ids == b.vehicle_ids
+        && bits(&a.speed_mps).eq(bits(&b.speed_mps))
+        && bits(&a.leader_speed_mps).eq(bits(&b.leader_speed_mps))
+        && bits(&a.spacing_m).eq(bits(&b.spacing_m))
+        && bits(&a.leader_length_m).eq(bits(&b.leader_length_m))
+        && a.has_leader == b.has_leader
+        && a.ended_ids == b.ended_ids
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn session(max_vehicles: usize) -> Session {
+        let model = platoon_lstm::LstmModel::new(
+            "test",
+            Seconds(0.5),
+            platoon_lstm::Normalizer::IDENTITY,
+            platoon_lstm::LstmWeights::random(&[8], 3),
+        )
+        .expect("valid model");
+        Session::new(
+            "s".into(),
+            Arc::new(ServedModel::lstm(model)),
+            SessionOptions {
+                dt: Seconds(0.5),
+                safety: Safety::default(),
+                vehicle_idle: Duration::from_secs(60),
+                session_idle: Duration::from_secs(60),
+                max_vehicles,
+            },
+            Arc::new(Metrics::default()),
+        )
+    }
+
+    fn request(step: u64, ids: &[u64]) -> StepRequest {
+        let n = ids.len();
+        StepRequest {
+            session_id: "s".into(),
+            step_index: step,
+            vehicle_ids: ids.to_vec(),
+            speed_mps: (0..n).map(|i| 10.0 + i as f64).collect(),
+            leader_speed_mps: vec![11.0; n],
+            spacing_m: vec![20.0; n],
+            ..Default::default()
+        }
+    }
+
+    /// Stepping vehicles in a different order, or with others missing, gives each vehicle the
+    /// same state as stepping it alone: rows follow vehicles, not positions.
+    #[test]
+    fn state_follows_vehicle_ids_across_reordering() {
+        let mut a = session(10);
+        let t = Instant::now();
+        a.step(request(0, &[1, 2, 3]), t).unwrap();
+        a.step(request(1, &[3, 1, 2]), t).unwrap();
+        // Vehicle 2 alone with the inputs it had in the reordered request.
+        let mut c = session(10);
+        let mut r0 = request(0, &[2]);
+        r0.speed_mps = vec![11.0];
+        c.step(r0, t).unwrap();
+        let mut r1 = request(1, &[2]);
+        r1.speed_mps = vec![12.0];
+        c.step(r1, t).unwrap();
+        assert_eq!(a.vehicle_state(2), c.vehicle_state(2));
+    }
+
+    #[test]
+    fn ended_ids_free_state_and_count_against_the_limit() {
+        let mut s = session(3);
+        let t = Instant::now();
+        s.step(request(0, &[1, 2, 3]), t).unwrap();
+        let err = s.step(request(1, &[4]), t).unwrap_err();
+        assert_eq!(err.code(), tonic::Code::ResourceExhausted);
+        let mut r = request(1, &[4]);
+        r.ended_ids = vec![1, 1, 99];
+        let resp = s.step(r, t).unwrap();
+        assert_eq!((resp.new_vehicles, resp.ended_freed), (1, 1));
+        assert_eq!(s.vehicles(), 3);
+        assert!(s.vehicle_state(1).is_none());
+    }
+
+    #[test]
+    fn safety_layer_orders_its_limits() {
+        let inp = FollowerInput {
+            speed: MetresPerSecond(10.0),
+            leader_speed: MetresPerSecond(0.0),
+            spacing: Metres(9.0),
+            leader_length: Metres(4.0),
+        };
+        // gap 5, v_l 0, dt 0.5, min gap 0.5: cap = (5 − 0.5)/0.25 − 20 = −2.
+        let s = Safety {
+            collision_min_gap: Some(0.5),
+            ..Safety::default()
+        };
+        assert_eq!(s.apply(1.0, &inp, true, 0.5), (-2.0, true));
+        assert_eq!(s.apply(-3.0, &inp, true, 0.5), (-3.0, false));
+        assert_eq!(s.apply(1.0, &inp, false, 0.5), (1.0, false));
+        let s = Safety {
+            max_decel: Some(1.5),
+            no_negative_speed: true,
+            ..s
+        };
+        assert_eq!(s.apply(1.0, &inp, true, 0.5), (-1.5, true));
+    }
+}
