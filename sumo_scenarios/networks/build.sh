@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Regenerates the checked-in *.net.xml from the plain XML next to it (deterministic netconvert).
+set -euo pipefail
+export SUMO_HOME="${SUMO_HOME:-/usr/share/sumo}"
+cd "$(dirname "$0")"
+netconvert --no-turnarounds -n i80.nod.xml -e i80.edg.xml -o i80.net.xml --no-warnings
+netconvert --no-turnarounds -n ring.nod.xml -e ring.edg.xml -o ring.net.xml --no-warnings
+netconvert --no-turnarounds -n onramp.nod.xml -e onramp.edg.xml -x onramp.con.xml -o onramp.net.xml --no-warnings

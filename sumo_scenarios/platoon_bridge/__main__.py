@@ -1,0 +1,259 @@
+"""``python3 -m platoon_bridge {replay,scenario,regress,stubs}`` (PYTHONPATH=sumo_scenarios)."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+from pathlib import Path
+
+from . import errors
+from .errors import BridgeError, UsageError
+
+
+def _server_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("server")
+    g.add_argument("--server", default="127.0.0.1:50051", metavar="HOST:PORT",
+                   help="address of a running `platoon serve` (default %(default)s)")
+    g.add_argument("--spawn-server", metavar="MODEL",
+                   help="start a local `platoon serve --model MODEL` on a free loopback port "
+                        "for this run (idm, int-lstm or a checkpoint folder); the binary is "
+                        "$PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target "
+                        "{release,debug}/platoon")
+    g.add_argument("--token", help="bearer token, if the server requires one")
+    g.add_argument("--connect-timeout", type=float, default=5.0, metavar="S")
+    g.add_argument("--on-server-loss", choices=("fail", "sumo"), default="fail",
+                   help="when the server is lost mid-run: stop (exit 4), or let SUMO's own "
+                        "car-following model drive the vehicles concerned (default %(default)s)")
+    g.add_argument("--collision-cap", action="store_true",
+                   help="ask the server's safety layer to cap each acceleration so that the bumper "
+                        "gap stays >= --min-gap if the leader keeps its speed (off by default: "
+                        "replays must reproduce the model exactly)")
+    g.add_argument("--min-gap", type=float, metavar="M", help="gap kept by --collision-cap (server default 0.5 m)")
+    g.add_argument("--max-decel", type=float, metavar="MPS2", help="safety layer: a >= -MPS2")
+    g.add_argument("--max-accel", type=float, metavar="MPS2", help="safety layer: a <= MPS2")
+    p.add_argument("--traci", action="store_true", help="use TraCI (a sumo child process) "
+                                                         "instead of libsumo")
+
+
+def _replay_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("windows")
+    g.add_argument("--split", default="i80-lane2")
+    g.add_argument("--data-dir", type=Path, help="default $PLATOON_DATA_DIR or ../shared/data")
+    g.add_argument("--windows", help="comma-separated window ids (source/span@start) to replay")
+    g.add_argument("--limit", type=int, help="replay only the first N windows")
+    g.add_argument("--no-idm", action="store_true", help="skip the SUMO-IDM baseline")
+
+
+@contextlib.contextmanager
+def _session(a, client_name: str, dt: float):
+    """Yields an open session (spawning a server first if asked)."""
+    from .client import Client
+    from .server import LocalServer
+    srv = None
+    try:
+        address = a.server
+        if a.spawn_server:
+            srv = LocalServer(model=a.spawn_server).start()
+            address = srv.address
+        client = Client(address, token=a.token, connect_timeout=a.connect_timeout).connect()
+        try:
+            safety = {}
+            if getattr(a, "collision_cap", False):
+                safety["collision_cap"] = True
+                safety["no_negative_speed"] = True
+            if getattr(a, "min_gap", None) is not None:
+                safety["min_gap_m"] = a.min_gap
+            if getattr(a, "max_decel", None) is not None:
+                safety["max_decel_mps2"] = a.max_decel
+            if getattr(a, "max_accel", None) is not None:
+                safety["max_accel_mps2"] = a.max_accel
+            session = client.open_session(dt, client_name=client_name, safety=safety or None)
+            try:
+                yield session
+            finally:
+                session.close()
+        finally:
+            client.close()
+    finally:
+        if srv:
+            srv.stop()
+
+
+def _load_windows(a):
+    from . import data
+    try:
+        ws = data.load_eval_windows(a.data_dir, a.split)
+    except data.DataError as e:
+        raise errors.DataError(str(e)) from None
+    if a.windows:
+        want = [s.strip() for s in a.windows.split(",") if s.strip()]
+        by_id = {w.id: w for w in ws}
+        missing = [s for s in want if s not in by_id]
+        if missing:
+            raise UsageError(f"no such evaluation window: {', '.join(missing)}")
+        ws = [by_id[s] for s in want]
+    if a.limit is not None:
+        ws = ws[:a.limit]
+    if not ws:
+        raise errors.DataError("no windows to replay")
+    return ws
+
+
+def run_replay(a, log=print) -> dict:
+    from . import replay
+    ws = _load_windows(a)
+    log(f"replaying {len(ws)} windows of {a.split} ({'traci' if a.traci else 'libsumo'})")
+    with _session(a, f"platoon_bridge replay {a.split}", ws[0].dt) as session:
+        res = replay.replay(ws, session, use_traci=a.traci, idm=not a.no_idm,
+                            on_server_loss=a.on_server_loss, log=log)
+    m = replay.score(res, a.split)
+    replay.write_outputs(a.out, res, m)
+    return m
+
+
+def _print_replay(m: dict) -> None:
+    print(f"{'model':<28} {'windows':>7} {'MAE m':>8} {'MMaAE m':>8}   (unflagged: MAE, MMaAE)")
+    u = m["unflagged"]
+    print(f"{m['model'] + ' via SUMO':<28} {m['windows']:>7} {m['mae_m']:>8.3f} {m['mmaae_m']:>8.3f}"
+          f"   ({u['windows']} w: {u['mae_m']:.3f}, {u['mmaae_m']:.3f})")
+    if "sumo_idm" in m:
+        s, u = m["sumo_idm"], m["sumo_idm"]["unflagged"]
+        print(f"{'SUMO IDM (paper params)':<28} {s['windows']:>7} {s['mae_m']:>8.3f} {s['mmaae_m']:>8.3f}"
+              f"   ({u['windows']} w: {u['mae_m']:.3f}, {u['mmaae_m']:.3f})")
+    print(f"leader max |x_sumo - x_recorded| = {m['leader_max_abs_error_m']:.3g} m; "
+          f"overlaps {sum(w['overlaps'] for w in m['per_window'])}, "
+          f"collisions {sum(w['collisions'] for w in m['per_window'])}")
+    if not m["complete"]:
+        print(f"INCOMPLETE: server lost at step {m['server_lost']['step']}; SUMO's IDM drove the rest")
+
+
+def cmd_replay(a) -> int:
+    m = run_replay(a)
+    _print_replay(m)
+    print(f"wrote {a.out}/{{metrics.json,trajectories.csv,trajectories.svg}}")
+    return errors.EXIT_OK
+
+
+def cmd_scenario(a) -> int:
+    from . import scenario
+    cfg = scenario.resolve_config(a.config)
+    vtypes = [s for s in (a.vtypes or "").split(",") if s]
+    if a.sumo_only:
+        res = scenario.run(cfg, None, vtypes, a.end, use_traci=a.traci, seed=a.seed,
+                           on_server_loss=a.on_server_loss)
+    else:
+        with _session(a, f"platoon_bridge scenario {cfg.name}", scenario.step_length(cfg)) as s:
+            res = scenario.run(cfg, s, vtypes, a.end, use_traci=a.traci, seed=a.seed,
+                               on_server_loss=a.on_server_loss,
+                               leader_length_as=a.leader_length_as)
+    summary = scenario.write_outputs(a.out, res)
+    scenario.print_summary(summary)
+    print(f"wrote {a.out}/{{summary.json,timespace.png}}")
+    return errors.EXIT_OK
+
+
+def cmd_regress(a) -> int:
+    from . import regress
+    baseline = regress.load_baseline(a.baseline)
+    if a.split is None:
+        a.split = baseline.get("split", "i80-lane2")
+    m = run_replay(a, log=lambda s: print(s, file=sys.stderr))
+    rep = regress.compare(m, baseline)
+    regress.write_reports(rep, a.out, a.junit, a.report)
+    regress.print_table(rep)
+    return errors.EXIT_OK if rep["passed"] else errors.EXIT_REGRESSION
+
+
+def cmd_bench(a) -> int:
+    from . import bench
+    sizes = [int(x) for x in a.vehicles.split(",")]
+    rows = bench.run(sizes, a.steps, lambda: _session(a, "platoon_bridge bench", 0.5),
+                     use_traci=a.traci)
+    print(f"{'vehicles':>8} {'SUMO IDM ms/step':>17} {'server-driven ms/step':>22} {'ratio':>6} "
+          f"{'of which gRPC ms':>17}   (medians, {rows[0]['backend']})")
+    for r in rows:
+        print(f"{r['vehicles']:>8} {r['sumo_idm_step_ms']:>17.3f} {r['driven_step_ms']:>22.3f} "
+              f"{r['ratio']:>6.2f} {r['server_call_ms']:>17.3f}")
+    if a.out:
+        a.out.mkdir(parents=True, exist_ok=True)
+        from .output import write_atomically
+        write_atomically(a.out / "bench.json", lambda f: f.write(json.dumps(rows, indent=2) + "\n"))
+    return errors.EXIT_OK
+
+
+def cmd_stubs(a) -> int:
+    from . import stubs
+    d = stubs.generate(force=a.force)
+    print(f"stubs up to date in {d}")
+    return errors.EXIT_OK
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python3 -m platoon_bridge",
+                                description="Drive SUMO vehicles with the platoon car-following "
+                                            "server (gRPC).")
+    sub = p.add_subparsers(dest="cmd", required=True)
+
+    r = sub.add_parser("replay", help="recorded platoons: leader prescribed, followers from the "
+                                      "server, scored against the record and SUMO's IDM")
+    _server_args(r)
+    _replay_args(r)
+    r.add_argument("--out", type=Path, required=True, help="output folder")
+    r.set_defaults(func=cmd_replay)
+
+    s = sub.add_parser("scenario", help="a SUMO scenario with the vehicles of chosen vTypes "
+                                        "driven by the server")
+    _server_args(s)
+    s.add_argument("--config", required=True,
+                   help="`ring`, `onramp` (shipped) or a .sumocfg path")
+    s.add_argument("--vtypes", help="comma-separated vType ids driven by the server (default: "
+                                    "the vTypes with <param key=\"platoon.driven\" value=\"true\"/>)")
+    s.add_argument("--end", type=float, help="simulated seconds (default: the config's end)")
+    s.add_argument("--seed", type=int, default=42)
+    s.add_argument("--leader-length-as", type=float, metavar="M",
+                   help="present every leader to the model as M m long at its true bumper gap "
+                        "(spacing = gap + M): for models trained on cars only, behind trucks")
+    s.add_argument("--sumo-only", action="store_true",
+                   help="no server: every vehicle under SUMO's own model (the baseline)")
+    s.add_argument("--out", type=Path, required=True)
+    s.set_defaults(func=cmd_scenario)
+
+    g = sub.add_parser("regress", help="replay and compare with a baseline metrics file; "
+                                       "exit 1 on regression")
+    _server_args(g)
+    _replay_args(g)
+    g.set_defaults(split=None)
+    g.add_argument("--baseline", type=Path, required=True)
+    g.add_argument("--out", type=Path, required=True, help="folder for the replay outputs")
+    g.add_argument("--junit", type=Path, help="JUnit XML file (default OUT/regress.junit.xml)")
+    g.add_argument("--report", type=Path, help="markdown report (default OUT/regress.md)")
+    g.set_defaults(func=cmd_regress)
+
+    b = sub.add_parser("bench", help="per-step wall time with N server-driven vehicles vs "
+                                     "SUMO's own IDM, in one run")
+    _server_args(b)
+    b.add_argument("--vehicles", default="100,1000")
+    b.add_argument("--steps", type=int, default=200)
+    b.add_argument("--out", type=Path)
+    b.set_defaults(func=cmd_bench)
+
+    st = sub.add_parser("stubs", help="(re)generate the gRPC stubs from proto/")
+    st.add_argument("--force", action="store_true")
+    st.set_defaults(func=cmd_stubs)
+
+    a = p.parse_args(argv)
+    try:
+        return a.func(a)
+    except BridgeError as e:
+        kind = type(e).__name__
+        print(f"platoon_bridge: error ({kind}): {e}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        print("platoon_bridge: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

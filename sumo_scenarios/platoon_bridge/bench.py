@@ -1,0 +1,60 @@
+"""``bench``: per-step wall time of ``scenario`` with N server-driven vehicles against the same
+scenario under SUMO's built-in IDM, measured in one run (the ratio is what to compare).
+
+The scenario: N cars (the paper's IDM as vType) spread over the 6 lanes of a straight 12 km road,
+all inserted at t = 0 at 20 m/s with 30 m spacing; ``--steps`` steps of 0.5 s after ``--warmup``.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import tempfile
+from pathlib import Path
+
+from . import scenario
+
+LANES = 6
+
+
+def build(tmp: Path, n: int, steps: int) -> Path:
+    (tmp / "b.nod.xml").write_text('<nodes><node id="a" x="0" y="0"/><node id="b" x="12000" y="0"/></nodes>')
+    (tmp / "b.edg.xml").write_text(f'<edges><edge id="road" from="a" to="b" numLanes="{LANES}" speed="30"/></edges>')
+    subprocess.run(["netconvert", "--no-turnarounds", "--xml-validation", "never", "-n", "b.nod.xml",
+                    "-e", "b.edg.xml", "-o", "b.net.xml", "--no-warnings"], cwd=tmp, check=True,
+                   capture_output=True)
+    lines = ['<routes>',
+             '<vType id="car" length="4.7" minGap="2.0" carFollowModel="IDM" accel="1.4" decel="2.0" '
+             'tau="1.5" delta="4" stepping="0.5" speedDev="0" maxSpeed="30"/>',
+             '<route id="r" edges="road"/>']
+    per_lane = (n + LANES - 1) // LANES
+    for k in range(n):
+        lane, slot = k % LANES, k // LANES
+        pos = 10.0 + (per_lane - 1 - slot) * 30.0
+        lines.append(f'<vehicle id="c{k}" type="car" route="r" depart="0" departLane="{lane}" '
+                     f'departPos="{pos:.1f}" departSpeed="20" insertionChecks="none"/>')
+    lines.append('</routes>')
+    (tmp / "b.rou.xml").write_text("\n".join(lines))
+    (tmp / "b.sumocfg").write_text(
+        '<configuration><input><net-file value="b.net.xml"/><route-files value="b.rou.xml"/>'
+        f'</input><time><end value="{(steps + 10) * 0.5}"/><step-length value="0.5"/></time></configuration>')
+    return tmp / "b.sumocfg"
+
+
+def run(sizes: list[int], steps: int, session_factory, use_traci: bool = False, warmup: int = 10):
+    rows = []
+    for n in sizes:
+        with tempfile.TemporaryDirectory(prefix="platoon-bench.") as tmp:
+            cfg = build(Path(tmp), n, steps + warmup)
+            end = (steps + warmup) * 0.5
+            base = scenario.run(cfg, None, ["car"], end, use_traci=use_traci, record=False)
+            with session_factory() as s:
+                drv = scenario.run(cfg, s, ["car"], end, use_traci=use_traci, record=False)
+        b = sorted(base.step_wall_s[warmup:])
+        d = sorted(drv.step_wall_s[warmup:])
+        med_b, med_d = b[len(b) // 2], d[len(d) // 2]
+        server_ms = drv.server_s / max(1, drv.server_calls) * 1e3
+        rows.append({"vehicles": n, "steps": len(d), "sumo_idm_step_ms": med_b * 1e3,
+                     "driven_step_ms": med_d * 1e3, "ratio": med_d / med_b if med_b else None,
+                     "server_call_ms": server_ms, "collisions": len(drv.collisions),
+                     "backend": drv.backend})
+    return rows

@@ -1,0 +1,121 @@
+"""Plots without plotting libraries: SVG line charts and PNG rasters (zlib + struct)."""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from html import escape
+
+COLOURS = ["#000000", "#1f77b4", "#d62728", "#2ca02c", "#9467bd"]
+
+
+def oscillation_window(windows) -> int:
+    """The window whose leader's speed range is largest, among the unflagged ones if any (as
+    ``platoon eval`` picks the window of trajectories.svg)."""
+    any_clean = any(not w.flags for w in windows)
+    best, best_r = 0, -1.0
+    for k, w in enumerate(windows):
+        if any_clean and w.flags:
+            continue
+        r = max(w.v[0]) - min(w.v[0])
+        if r > best_r:
+            best, best_r = k, r
+    return best
+
+
+def line_svg(title: str, xlabel: str, ylabel: str, series: list[tuple[str, str, str, list, list]],
+             width: int = 760, height: int = 460) -> str:
+    """``series``: (label, colour, dash, xs, ys)."""
+    xs_all = [x for s in series for x in s[3]]
+    ys_all = [y for s in series for y in s[4]]
+    x0, x1 = min(xs_all), max(xs_all)
+    y0, y1 = min(ys_all), max(ys_all)
+    if x1 == x0:
+        x1 = x0 + 1
+    if y1 == y0:
+        y1 = y0 + 1
+    L, R, T, B = 70, 170, 40, 50
+    pw, ph = width - L - R, height - T - B
+
+    def px(x):
+        return L + (x - x0) / (x1 - x0) * pw
+
+    def py(y):
+        return T + ph - (y - y0) / (y1 - y0) * ph
+
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+           f'font-family="sans-serif" font-size="12">',
+           f'<rect width="{width}" height="{height}" fill="white"/>',
+           f'<text x="{L}" y="20" font-size="14">{escape(title)}</text>',
+           f'<rect x="{L}" y="{T}" width="{pw}" height="{ph}" fill="none" stroke="#888"/>']
+    for k in range(6):
+        xv = x0 + (x1 - x0) * k / 5
+        yv = y0 + (y1 - y0) * k / 5
+        out.append(f'<text x="{px(xv):.1f}" y="{T + ph + 16}" text-anchor="middle">{xv:.0f}</text>')
+        out.append(f'<text x="{L - 6}" y="{py(yv) + 4:.1f}" text-anchor="end">{yv:.0f}</text>')
+    out.append(f'<text x="{L + pw / 2}" y="{height - 12}" text-anchor="middle">{escape(xlabel)}</text>')
+    out.append(f'<text x="16" y="{T + ph / 2}" transform="rotate(-90 16 {T + ph / 2})" '
+               f'text-anchor="middle">{escape(ylabel)}</text>')
+    seen = []
+    for label, colour, dash, xs, ys in series:
+        pts = " ".join(f"{px(x):.1f},{py(y):.1f}" for x, y in zip(xs, ys))
+        d = f' stroke-dasharray="{dash}"' if dash else ""
+        out.append(f'<polyline points="{pts}" fill="none" stroke="{colour}" stroke-width="1.4"{d}/>')
+        if label and label not in seen:
+            seen.append(label)
+            yy = T + 14 * len(seen)
+            out.append(f'<line x1="{L + pw + 10}" y1="{yy}" x2="{L + pw + 34}" y2="{yy}" '
+                       f'stroke="{colour}" stroke-width="1.4"{d}/>')
+            out.append(f'<text x="{L + pw + 38}" y="{yy + 4}">{escape(label)}</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
+def window_svg(run) -> str:
+    """Positions over time of one replayed window: record (solid), server model (dashed),
+    SUMO IDM (dotted)."""
+    w = run.window
+    t = [w.t0 + w.dt * k for k in range(w.samples)]
+    series = []
+    for i in range(w.vehicles):
+        c = COLOURS[i % len(COLOURS)]
+        series.append(("recorded" if i == 0 else "", c, "", t, w.x[i]))
+        if i > 0:
+            series.append(("model via SUMO" if i == 1 else "", c, "6 3", t, run.x[i]))
+            if run.x_idm:
+                series.append(("SUMO IDM" if i == 1 else "", c, "2 2", t, run.x_idm[i]))
+    return line_svg(f"replay of {w.id}", "t (s)", "x (m)", series)
+
+
+def speed_colour(v: float, vmax: float) -> tuple[int, int, int]:
+    """Red (stopped) → yellow → green (fast)."""
+    f = max(0.0, min(1.0, v / vmax if vmax > 0 else 0.0))
+    if f < 0.5:
+        return 220, int(40 + 400 * f), 40
+    return int(220 - 380 * (f - 0.5)), 220, 40
+
+
+def png(width: int, height: int, pixels: bytearray) -> bytes:
+    """An RGB PNG from ``pixels`` (row-major, 3 bytes per pixel, top row first)."""
+    raw = b"".join(b"\x00" + bytes(pixels[y * width * 3:(y + 1) * width * 3]) for y in range(height))
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
+
+
+def time_space_png(samples: list[tuple[float, float, float]], t_end: float, x_len: float,
+                   vmax: float, width: int = 900, height: int = 500) -> bytes:
+    """A time-space diagram: time to the right, position upwards, each (t, x, v) sample a dot
+    coloured by speed (background white)."""
+    pix = bytearray(b"\xff" * (width * height * 3))
+    for t, x, v in samples:
+        cx = int(t / t_end * (width - 1)) if t_end > 0 else 0
+        cy = height - 1 - int(x / x_len * (height - 1)) if x_len > 0 else 0
+        if 0 <= cx < width and 0 <= cy < height:
+            r, g, b = speed_colour(v, vmax)
+            o = (cy * width + cx) * 3
+            pix[o:o + 3] = bytes((r, g, b))
+    return png(width, height, pix)

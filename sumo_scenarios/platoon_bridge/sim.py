@@ -1,0 +1,72 @@
+"""SUMO behind one interface: libsumo (default, in-process) or TraCI (``--traci``, a sumo child
+process). Both expose the same domain modules (``vehicle``, ``simulation``, …); every SUMO
+exception is turned into :class:`SumoError`."""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+
+from .errors import SumoError
+
+# Flags every run gets: the settings FACTS.md measured (Euler, no teleports, collisions reported
+# but not acted on) and no schema look-ups (SUMO_HOME need not be set).
+BASE_FLAGS = ["--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
+              "--xml-validation", "never", "--xml-validation.net", "never",
+              "--time-to-teleport", "-1", "--collision.action", "warn",
+              "--collision.check-junctions", "true"]
+
+
+class Sumo:
+    """A running simulation. ``self.t`` is the backend module (``libsumo`` or ``traci``)."""
+
+    def __init__(self, args: list[str], use_traci: bool = False, gui: bool = False):
+        self.use_traci = use_traci
+        binary = "sumo-gui" if gui else "sumo"
+        if shutil.which(binary) is None:
+            raise SumoError(f"`{binary}` not found on PATH (apt-get install sumo)")
+        cmd = [binary, *BASE_FLAGS, *args]
+        if use_traci:
+            import traci
+            import traci.exceptions as tex
+            self.t = traci
+            self.errors = (tex.TraCIException, tex.FatalTraCIError)
+        else:
+            import libsumo
+            self.t = libsumo
+            self.errors = (libsumo.TraCIException,)
+        self.errors = self.errors + (RuntimeError,)
+        self.started = False
+        with self.guard("starting SUMO"):
+            self.t.start(cmd)
+        self.started = True
+
+    @property
+    def backend(self) -> str:
+        return "traci" if self.use_traci else "libsumo"
+
+    @contextlib.contextmanager
+    def guard(self, what: str):
+        """Re-raises any SUMO exception inside the block as :class:`SumoError`."""
+        try:
+            yield
+        except SumoError:
+            raise
+        except self.errors as e:
+            raise SumoError(f"{what}: {e}") from None
+
+    def step(self) -> None:
+        with self.guard("simulationStep"):
+            self.t.simulationStep()
+
+    def close(self) -> None:
+        if self.started:
+            self.started = False
+            with contextlib.suppress(Exception):
+                self.t.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
