@@ -2,7 +2,7 @@
 # The SUMO bridge's tests (sumo_scenarios/, tests/sumo/): real Debian SUMO 1.15 and a real
 # `platoon serve` on loopback. Idempotent; exits non-zero on any failure.
 #
-#   1. installs the Debian packages the bridge needs, only those missing (needs root or sudo);
+#   1. installs the Debian packages the bridge needs, only those missing (scripts/install_deps.sh);
 #   2. regenerates the Python gRPC stubs from proto/ into sumo_scenarios/platoon_bridge/_stubs/
 #      (git-ignored; regenerated whenever the .proto's SHA-256 changes);
 #   3. finds the `platoon` binary ($PLATOON_BIN, $CARGO_TARGET_DIR/{release,debug}/platoon),
@@ -17,18 +17,7 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-/var/tmp/platoon-target}"
 export PLATOON_DATA_DIR="${PLATOON_DATA_DIR:-$(cd .. && pwd)/shared/data}"
 PY=/usr/bin/python3
 
-pkgs=(sumo sumo-tools python3-grpcio python3-protobuf protobuf-compiler protobuf-compiler-grpc)
-missing=()
-for p in "${pkgs[@]}"; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-    echo "sumo_tests: installing ${missing[*]}"
-    SUDO=""
-    if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+bash scripts/install_deps.sh
 
 export PYTHONPATH="$PWD/sumo_scenarios${PYTHONPATH:+:$PYTHONPATH}"
 $PY -m platoon_bridge stubs

@@ -1,0 +1,53 @@
+# The server and one SUMO run against it, on one machine.
+#
+#   docker compose -f docker/compose.yaml up --build --abort-on-container-exit
+#   docker compose -f docker/compose.yaml cp sumo:/out ./out-compose     # or read the volume
+#
+# `sumo` waits for the server's gRPC health check, runs the shipped ring road (22 cars, 600 s)
+# with the learned model, writes summary.json and timespace.png to the `platoon-out` volume and
+# exits. Another scenario: `docker compose -f docker/compose.yaml run --rm sumo scenario
+# --server server:50051 --config onramp --leader-length-as 4.7 --out /out/onramp`.
+name: platoon
+
+services:
+  server:
+    build:
+      context: ..
+      dockerfile: docker/server.Dockerfile
+    image: platoon-server:0.1.0
+    environment:
+      PLATOON_MODEL: int-lstm
+      # The network below is internal (no published port, no route out): the only client is
+      # the `sumo` service, so the demo runs without a token. Anywhere a port is published,
+      # remove this line and set PLATOON_TOKEN instead (and --token on the bridge).
+      PLATOON_ALLOW_UNAUTHENTICATED: "true"
+    networks: [sim]
+    healthcheck:
+      # The same probe as the image's HEALTHCHECK: grpc.health.v1 on the gRPC port.
+      test: ["CMD", "/usr/local/bin/grpc_health_probe", "-addr=127.0.0.1:50051", "-service=platoon.v1.CarFollowing"]
+      interval: 5s
+      timeout: 3s
+      retries: 5
+      start_period: 10s
+    # SIGTERM drains in-flight calls for PLATOON_DRAIN_DEADLINE (10 s) before the server stops.
+    stop_grace_period: 15s
+
+  sumo:
+    build:
+      context: ..
+      dockerfile: docker/sumo.Dockerfile
+    image: platoon-sumo:0.1.0
+    depends_on:
+      server:
+        condition: service_healthy
+    command: ["scenario", "--server", "server:50051", "--config", "ring", "--out", "/out/ring"]
+    networks: [sim]
+    volumes:
+      - platoon-out:/out
+
+networks:
+  sim:
+    internal: true
+
+volumes:
+  platoon-out:
