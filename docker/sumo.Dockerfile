@@ -14,7 +14,7 @@
 FROM debian:bookworm-slim
 RUN apt-get update \
     && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-        python3 sumo sumo-tools python3-grpcio python3-protobuf protobuf-compiler protobuf-compiler-grpc \
+        python3 sumo sumo-tools python3-grpcio python3-protobuf protobuf-compiler protobuf-compiler-grpc python3-matplotlib \
     && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /opt/platoon

@@ -107,15 +107,29 @@ def png(width: int, height: int, pixels: bytearray) -> bytes:
 
 
 def time_space_png(samples: list[tuple[float, float, float]], t_end: float, x_len: float,
-                   vmax: float, width: int = 900, height: int = 500) -> bytes:
-    """A time-space diagram: time to the right, position upwards, each (t, x, v) sample a dot
-    coloured by speed (background white)."""
-    pix = bytearray(b"\xff" * (width * height * 3))
-    for t, x, v in samples:
-        cx = int(t / t_end * (width - 1)) if t_end > 0 else 0
-        cy = height - 1 - int(x / x_len * (height - 1)) if x_len > 0 else 0
-        if 0 <= cx < width and 0 <= cy < height:
-            r, g, b = speed_colour(v, vmax)
-            o = (cy * width + cx) * 3
-            pix[o:o + 3] = bytes((r, g, b))
-    return png(width, height, pix)
+                   vmax: float, title: str = "", ylabel: str = "position (m)") -> bytes:
+    """A time-space diagram as PNG (Debian's matplotlib): time to the right, position upwards,
+    each (t, x, v) sample a dot coloured by speed, with axes, units and a speed colour bar."""
+    import io
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 5.5), dpi=100)
+    if samples:
+        t, x, v = zip(*samples)
+        sc = ax.scatter(t, x, c=v, s=1.2, cmap="RdYlGn", vmin=0.0, vmax=max(vmax, 1e-6),
+                        linewidths=0, rasterized=True)
+        fig.colorbar(sc, ax=ax, label="speed (m/s)", pad=0.015)
+    ax.set_xlim(0, t_end if t_end > 0 else 1)
+    ax.set_ylim(0, x_len if x_len > 0 else 1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()

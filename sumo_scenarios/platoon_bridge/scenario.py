@@ -291,8 +291,14 @@ def write_outputs(out: Path, res: ScenarioResult) -> dict:
     s = summary(res)
     if res.samples:
         vmax = max(v for _, _, v in res.samples) or 1.0
+        ring = "ring" in res.config.name
+        ylabel = "position along the ring (m)" if ring else "network x coordinate (m)"
+        title = (f"{res.config.name}: time-space diagram, {s.get('model', '?')} "
+                 f"(mean speed {s.get('mean_speed_mps', float('nan')):.2f} m/s, "
+                 f"{s.get('collisions', 0)} collisions)")
         write_bytes_atomically(out / "timespace.png",
-                               plots.time_space_png(res.samples, res.end, res.x_len or 1.0, vmax))
+                               plots.time_space_png(res.samples, res.end, res.x_len or 1.0, vmax,
+                                                    title=title, ylabel=ylabel))
         s["timespace"] = {"file": "timespace.png", "x": "time 0..%g s" % res.end,
                           "y": ("position along the ring 0..%.1f m" % res.x_len
                                 if "ring" in res.config.name else

@@ -236,7 +236,7 @@ class Files(unittest.TestCase):
         instr = dockerfile(DOCKER / "sumo.Dockerfile")
         runs = " ".join(r for i, r in instr if i == "RUN")
         for pkg in ("sumo", "sumo-tools", "python3-grpcio", "python3-protobuf",
-                    "protobuf-compiler", "protobuf-compiler-grpc"):
+                    "protobuf-compiler", "protobuf-compiler-grpc", "python3-matplotlib"):
             self.assertRegex(runs, rf"(^|\s){re.escape(pkg)}(\s|$)")
         users = [r for i, r in instr if i == "USER"]
         self.assertTrue(users and not users[-1].startswith(("0", "root")), users)
