@@ -354,8 +354,9 @@ fn serve_starts_reports_its_address_and_stops_on_sigterm() {
     let mut body = String::new();
     m.read_to_string(&mut body).unwrap();
     assert!(body.contains("platoon_sessions_active 0"), "{body}");
-    let status = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
+    // The shell's built-in `kill`: present wherever `sh` is, unlike procps' binary.
+    let status = Command::new("sh")
+        .args(["-c", &format!("kill -TERM {}", child.id())])
         .status()
         .unwrap();
     assert!(status.success());
