@@ -1,7 +1,9 @@
-//! `platoon`: NGSIM platoons in, car-following models scored with the paper's metrics out.
+//! `platoon`: NGSIM platoons in, car-following models trained, scored with the paper's metrics
+//! and served to simulators over gRPC.
 //!
-//! The binary is thin: it parses flags, sets up logging and progress bars, and calls the library
-//! crates (`platoon-core`, `platoon-data`).
+//! The binary is thin: it parses flags, sets up logging and progress bars, chooses backends and
+//! runtimes, and calls the library crates (`platoon-core`, `platoon-data`, `platoon-lstm`,
+//! `platoon-model`, `platoon-server`).
 
 mod bench;
 mod bench_inference;
