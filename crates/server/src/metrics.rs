@@ -261,6 +261,14 @@ impl Metrics {
     }
 }
 
+/// One HTTP/1.1 response that closes the connection.
+fn http_response(status: &str, content_type: &str, body: &str) -> String {
+    format!(
+        "HTTP/1.1 {status}\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    )
+}
+
 /// Serves `GET /metrics` (and `GET /` as the same) on `listener` until the task is dropped.
 /// A deliberately small HTTP/1.1 responder: one request per connection, then close.
 pub async fn serve_http(listener: TcpListener, metrics: std::sync::Arc<Metrics>) {
@@ -294,16 +302,12 @@ pub async fn serve_http(listener: TcpListener, metrics: std::sync::Arc<Metrics>)
             let mut parts = head.split_whitespace();
             let (method, path) = (parts.next().unwrap_or(""), parts.next().unwrap_or(""));
             let response = if method == "GET" && (path == "/metrics" || path == "/") {
-                let body = metrics.render();
-                format!(
-                    "HTTP/1.1 200 OK\r\nContent-Type: text/plain; version=0.0.4\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
-                    body.len()
-                )
+                http_response("200 OK", "text/plain; version=0.0.4", &metrics.render())
             } else {
-                let body = "only GET /metrics is served here\n";
-                format!(
-                    "HTTP/1.1 404 Not Found\r\nContent-Type: text/plain\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
-                    body.len()
+                http_response(
+                    "404 Not Found",
+                    "text/plain",
+                    "only GET /metrics is served here\n",
                 )
             };
             let _ = sock.write_all(response.as_bytes()).await;
