@@ -6,12 +6,17 @@ import os
 from pathlib import Path
 
 
-def write_atomically(path: Path, fill) -> None:
-    """Calls ``fill(f)`` on a temporary text file next to ``path`` and renames it into place."""
+def write_atomically(path: Path, fill, binary: bool = False) -> None:
+    """Calls ``fill(f)`` on a temporary file next to ``path`` (text, or bytes with ``binary``)
+    and renames it into place."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.{os.getpid()}")
     try:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as f:
+        if binary:
+            f = open(tmp, "wb")
+        else:
+            f = open(tmp, "w", encoding="utf-8", newline="\n")
+        with f:
             fill(f)
             f.flush()
             os.fsync(f.fileno())
@@ -22,14 +27,4 @@ def write_atomically(path: Path, fill) -> None:
 
 
 def write_bytes_atomically(path: Path, data: bytes) -> None:
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    write_atomically(path, lambda f: f.write(data), binary=True)

@@ -331,27 +331,22 @@ impl Session {
             new_vehicles += usize::from(row.is_none());
             self.request_rows.push(row);
         }
-        let mut ended_known = 0usize;
         for (j, id) in req.ended_ids.iter().enumerate() {
             if let Some(i) = self.seen.get(id) {
                 return Err(invalid(format!(
                     "ended_ids[{j}] = {id} is also stepped as vehicle_ids[{i}]"
                 )));
             }
-            ended_known += usize::from(self.index.contains_key(id));
         }
-        // Duplicates within ended_ids would be counted twice; count distinct known ones.
-        if ended_known > 0 && req.ended_ids.len() > 1 {
-            let mut distinct: Vec<u64> = req
-                .ended_ids
-                .iter()
-                .copied()
-                .filter(|id| self.index.contains_key(id))
-                .collect();
-            distinct.sort_unstable();
-            distinct.dedup();
-            ended_known = distinct.len();
-        }
+        // The rows the known ended ids free (an id listed twice frees one row).
+        let mut ended_rows: Vec<usize> = req
+            .ended_ids
+            .iter()
+            .filter_map(|id| self.index.get(id).copied())
+            .collect();
+        ended_rows.sort_unstable();
+        ended_rows.dedup();
+        let ended_known = ended_rows.len();
         let after = self.rows.len() - ended_known + new_vehicles;
         if after > self.opts.max_vehicles {
             return Err(Status::resource_exhausted(format!(
@@ -365,11 +360,11 @@ impl Session {
         let before = self.rows.len();
         let ended_freed = ended_known;
         if ended_known > 0 {
-            let ended: Vec<u64> = req.ended_ids.clone();
-            self.remove_vehicles(|id| ended.contains(&id));
-            for r in self.request_rows.iter_mut() {
-                *r = None;
+            let mut doomed = vec![false; self.rows.len()];
+            for &r in &ended_rows {
+                doomed[r] = true;
             }
+            self.remove_rows(|r, _| doomed[r]);
             for (i, id) in req.vehicle_ids.iter().enumerate() {
                 self.request_rows[i] = self.index.get(id).copied();
             }
@@ -494,13 +489,13 @@ impl Session {
         self.state = state;
     }
 
-    /// Frees every vehicle for which `drop` is true, keeping the others in order.
-    fn remove_vehicles(&mut self, drop: impl Fn(u64) -> bool) -> usize {
+    /// Frees every row for which `drop(row, last stepped)` is true, keeping the others in order.
+    fn remove_rows(&mut self, drop: impl Fn(usize, Instant) -> bool) -> usize {
         let sl = self.state_len;
         let mut kept_rows = Vec::with_capacity(self.rows.len());
         let mut kept_state = Vec::with_capacity(self.state.len());
         for (r, &(id, seen)) in self.rows.iter().enumerate() {
-            if !drop(id) {
+            if !drop(r, seen) {
                 kept_rows.push((id, seen));
                 kept_state.extend_from_slice(&self.state[r * sl..(r + 1) * sl]);
             }
@@ -518,16 +513,11 @@ impl Session {
     /// Frees the vehicles not stepped for the session's vehicle timeout; returns how many.
     pub fn evict_idle_vehicles(&mut self, now: Instant) -> usize {
         let timeout = self.opts.vehicle_idle;
-        let stale: Vec<u64> = self
-            .rows
-            .iter()
-            .filter(|(_, seen)| now.saturating_duration_since(*seen) > timeout)
-            .map(|(id, _)| *id)
-            .collect();
-        if stale.is_empty() {
+        let idle = |seen: Instant| now.saturating_duration_since(seen) > timeout;
+        if !self.rows.iter().any(|&(_, seen)| idle(seen)) {
             return 0;
         }
-        let removed = self.remove_vehicles(|id| stale.contains(&id));
+        let removed = self.remove_rows(|_, seen| idle(seen));
         self.metrics.vehicles_active.add(-(removed as i64));
         removed
     }
