@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-/var/tmp/platoon-target}"
 export PLATOON_DATA_DIR="${PLATOON_DATA_DIR:-$(cd .. && pwd)/shared/data}"
-cargo test --workspace --locked
+cargo test --workspace --locked --features platoon-cli/train
 # The binary `cargo test` just built (debug): the bridge tests must exercise this very code, not
 # an older release build that may sit in the same target folder.
 export PLATOON_BIN="$CARGO_TARGET_DIR/debug/platoon"

@@ -6,3 +6,5 @@ cd "$(dirname "$0")"
 netconvert --no-turnarounds -n i80.nod.xml -e i80.edg.xml -o i80.net.xml --no-warnings
 netconvert --no-turnarounds -n ring.nod.xml -e ring.edg.xml -o ring.net.xml --no-warnings
 netconvert --no-turnarounds -n onramp.nod.xml -e onramp.edg.xml -x onramp.con.xml -o onramp.net.xml --no-warnings
+netconvert --no-turnarounds -n lanedrop.nod.xml -e lanedrop.edg.xml -x lanedrop.con.xml -o lanedrop.net.xml --no-warnings
+netconvert --no-turnarounds --tls.cycle.time 60 -n arterial.nod.xml -e arterial.edg.xml -o arterial.net.xml --no-warnings

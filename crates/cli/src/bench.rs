@@ -49,6 +49,7 @@ pub enum BenchCommand {
         repeat: usize,
     },
     /// Seconds per training epoch on the split's fit windows, for each burn backend.
+    #[cfg(feature = "train")]
     Train {
         /// The variant trained.
         #[arg(long, default_value = "int-lstm")]
@@ -65,6 +66,9 @@ pub enum BenchCommand {
         #[command(flatten)]
         prep: PrepArgs,
     },
+    /// Seconds per training epoch: not in this build (built without the `train` feature).
+    #[cfg(not(feature = "train"))]
+    Train(crate::NotBuilt),
     /// The batched LSTM inference step (µs per call for N vehicles), single-threaded, beside the
     /// measured arithmetic peak of this machine.
     Inference(crate::bench_inference::InferenceArgs),
@@ -86,6 +90,9 @@ pub fn run(c: BenchCommand) -> Result<()> {
             prep,
             repeat,
         } => gen_bench(&model, &split, &data, &prep, repeat.max(1)),
+        #[cfg(not(feature = "train"))]
+        BenchCommand::Train(_) => crate::not_built("bench train"),
+        #[cfg(feature = "train")]
         BenchCommand::Train {
             variant,
             epochs,
@@ -252,6 +259,7 @@ fn gen_bench(
     Ok(())
 }
 
+#[cfg(feature = "train")]
 fn train_bench(
     variant: platoon_model::Variant,
     epochs: usize,

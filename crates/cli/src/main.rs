@@ -10,11 +10,14 @@ mod bench_inference;
 mod bench_server;
 mod data_cmd;
 mod eval;
+#[cfg(feature = "train")]
 mod experiment;
+mod model_cmd;
 mod models;
 mod plots;
 mod progress;
 mod serve_cmd;
+#[cfg(feature = "train")]
 mod train_cmd;
 
 use clap::{Parser, Subcommand};
@@ -51,11 +54,21 @@ enum Command {
     ///
     /// Uses the fit part of the split's training windows; selects the epoch by closed-loop MAE on
     /// the validation part; never looks at the evaluation windows.
+    #[cfg(feature = "train")]
     Train(Box<train_cmd::TrainArgs>),
+    /// Train an LSTM variant: not in this build (built without the `train` feature, which links
+    /// burn); rebuild with `cargo build --release --features train`.
+    #[cfg(not(feature = "train"))]
+    Train(NotBuilt),
     /// Reproduce the paper's tables: train every row over several seeds, evaluate, write a
     /// markdown table beside the paper's numbers, and the plots.
+    #[cfg(feature = "train")]
     #[command(subcommand)]
     Experiment(experiment::ExperimentCommand),
+    /// Reproduce the paper's tables: not in this build (built without the `train` feature);
+    /// rebuild with `cargo build --release --features train`.
+    #[cfg(not(feature = "train"))]
+    Experiment(NotBuilt),
     /// Serve a model over gRPC to simulators (SUMO through the bridge, or any gRPC client).
     ///
     /// One session per simulation; once per simulation step the client sends every vehicle it
@@ -63,10 +76,30 @@ enum Command {
     /// LSTM state. gRPC health and reflection are on; Prometheus metrics on --metrics-listen.
     /// The contract: proto/platoon/v1/car_following.proto. Stops gracefully on SIGINT/SIGTERM.
     Serve(Box<serve_cmd::ServeArgs>),
+    /// Checkpoint tools: record a checkpoint's operating domain.
+    #[command(subcommand)]
+    Model(model_cmd::ModelCommand),
     /// Measure throughput (raw NGSIM parsing, offline generation, inference, the gRPC server)
     /// and print a table.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+}
+
+/// The arguments of a command this binary was built without; it answers with how to get it.
+#[derive(clap::Args, Debug)]
+pub struct NotBuilt {
+    /// Whatever was passed; ignored.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, hide = true)]
+    args: Vec<String>,
+}
+
+/// The error for a command left out of this build.
+pub fn not_built(command: &str) -> anyhow::Result<()> {
+    anyhow::bail!(
+        "`platoon {command}` needs training support, which this binary was built without (it links \
+         burn); rebuild with `cargo build --release --features train` (or `cargo install --path \
+         crates/cli --features train`)"
+    )
 }
 
 /// Where the shared data lives: `$PLATOON_DATA_DIR`, else `../shared/data`.
@@ -142,8 +175,15 @@ fn main() -> ExitCode {
         Command::Data(c) => data_cmd::run(c),
         Command::Eval(a) => eval::run(a),
         Command::Bench(c) => bench::run(c),
+        Command::Model(c) => model_cmd::run(c),
+        #[cfg(feature = "train")]
         Command::Train(a) => train_cmd::run(&a),
+        #[cfg(feature = "train")]
         Command::Experiment(c) => experiment::run(c),
+        #[cfg(not(feature = "train"))]
+        Command::Train(_) => not_built("train"),
+        #[cfg(not(feature = "train"))]
+        Command::Experiment(_) => not_built("experiment"),
         Command::Serve(a) => serve_cmd::run(&a),
     };
     match result {

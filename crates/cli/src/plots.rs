@@ -76,6 +76,7 @@ pub fn cdf(path: &Path, title: &str, x_label: &str, series: &[(String, Vec<f64>)
     root.present().map_err(err)
 }
 
+#[cfg(feature = "train")]
 /// Training loss and closed-loop validation MAE per epoch (the paper's Fig. 4 shows why both
 /// matter: the one-step loss can fall while the generated trajectories do not improve).
 pub fn training_curve(
@@ -181,6 +182,7 @@ pub fn heat_map(path: &Path, title: &str, heat: &[Vec<f64>], dt: f64) -> Result<
     heat_maps_with(path, &[(title.to_string(), heat)], dt, 420)
 }
 
+#[cfg(feature = "train")]
 /// Several heat maps, one above the other, on one colour scale (to compare models).
 pub fn heat_maps(path: &Path, maps: &[(String, &Vec<Vec<f64>>)], dt: f64) -> Result<()> {
     let maps: Vec<(String, &[Vec<f64>])> = maps
@@ -288,6 +290,7 @@ pub fn trajectories(
     root.present().map_err(err)
 }
 
+#[cfg(feature = "train")]
 /// One panel per model, each with the record (solid) and that model's generation (dashed), on
 /// one window (the paper's Figs. 9 and 11).
 pub fn trajectory_panels(

@@ -28,6 +28,7 @@ pub fn bytes_unknown(what: &str) -> ProgressBar {
     pb
 }
 
+#[cfg(feature = "train")]
 /// A bar over training epochs; the message carries the latest loss and validation error.
 pub fn epochs(len: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(len);

@@ -2,6 +2,7 @@
 
 use crate::{DataDir, PrepArgs, plots, progress};
 use anyhow::{Context, Result, ensure};
+use platoon_core::OperatingDomain;
 use platoon_data::split;
 use platoon_lstm::checkpoint::{self, Checkpoint};
 use platoon_model::{Backend, EpochLog, Schedule, TrainConfig, Variant};
@@ -128,13 +129,21 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         "seconds_per_epoch": trained.log.iter().map(|e| e.seconds).sum::<f64>() / trained.log.len() as f64,
         "command": std::env::args().collect::<Vec<_>>().join(" "),
     });
-    let ck = Checkpoint::new(
+    let mut ck = Checkpoint::new(
         cfg.variant.name(),
         platoon_core::Seconds(a.prep.dt),
         trained.norm,
         trained.weights.clone(),
         training,
     );
+    // The region of inputs the model was trained on: the drop-in layer trusts it there.
+    let inputs = fit
+        .iter()
+        .chain(&val)
+        .flat_map(platoon_core::drive::window_inputs);
+    if let Some(d) = OperatingDomain::measure(inputs, platoon_core::drive::DOMAIN_QUANTILE) {
+        ck = ck.with_domain(d);
+    }
     let hash = checkpoint::save(&a.out, &ck)
         .with_context(|| format!("saving checkpoint to {}", a.out.display()))?;
     crate::eval::write_atomically(&a.out.join("training_log.csv"), |w| {

@@ -7,6 +7,8 @@
 //! - [`kinematics`]: the Euler update `v(t+1) = max(0, v + a·dt)`, `x(t+1) = x + v(t+1)·dt`;
 //! - [`model`]: [`CarFollowingModel`], the one batched step interface, and its [`FollowerInput`];
 //! - [`idm`]: [`Idm`] with the paper's Table III parameters;
+//! - [`drive`]: drop-in driving in a simulator: operating domain, free-road fallback, the
+//!   vehicle's and the road's limits, safe speed;
 //! - [`platoon`]: [`PlatoonWindow`] (a recorded platoon) and [`PlatoonTrajectory`] (a generated one);
 //! - [`generate`]: offline platoon generation, leader prescribed, followers from generated states;
 //! - [`metrics`]: the paper's MAE, MMaAE, AE and PMaAE.
@@ -35,6 +37,7 @@
 //! assert!(a[0].get() < 0.0); // closing in on a slower leader: brake
 //! ```
 
+pub mod drive;
 pub mod generate;
 pub mod idm;
 pub mod kinematics;
@@ -44,6 +47,10 @@ pub mod platoon;
 pub mod rng;
 pub mod units;
 
+pub use drive::{
+    DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, OperatingDomain, Situation, VehicleLimits,
+    same_dt,
+};
 pub use generate::{GenerateError, GenerationOptions, generate};
 pub use idm::{Idm, IdmParams};
 pub use kinematics::{VehicleState, euler_step};

@@ -31,9 +31,15 @@
 //!   "hidden": [10, 10, 5],
 //!   "normalizer": {"mean": [..3], "std": [..3], "accel_mean": 0.0, "accel_std": 1.0},
 //!   "training": { "whatever the trainer records": "…" },
+//!   "domain": { "quantile": 0.01, "speed_mps": {"low": …, "high": …, "margin": …}, … },
 //!   "content_hash": "<64 hex digits>"
 //! }
 //! ```
+//!
+//! `domain` (optional; see `platoon_core::drive::OperatingDomain`) is the region of inputs the
+//! training data covers, measured by `platoon model domain` or at the end of `platoon train`; a
+//! checkpoint without it is trusted everywhere by the drop-in layer. A checkpoint without it
+//! hashes as before.
 //!
 //! `content_hash` is the lowercase hex SHA-256 of the bytes of `weights.safetensors` followed by
 //! the *canonical JSON* of every other field of `model.json`: the object with its keys sorted
@@ -47,7 +53,7 @@
 
 use crate::model::{LstmModel, ModelError};
 use crate::weights::{INPUTS, LayerWeights, LstmWeights, Normalizer, WeightsError};
-use platoon_core::Seconds;
+use platoon_core::{OperatingDomain, Seconds};
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -80,6 +86,8 @@ pub struct Checkpoint {
     /// The trainer's record (variant, schedule, epochs, seed, backend, split, data files,
     /// command line, losses, …); opaque to this crate, `null` when there is none.
     pub training: Value,
+    /// The region of inputs the training data covers, when measured.
+    pub domain: Option<OperatingDomain>,
     /// The verified content hash, set by [`load`]; ignored by [`save`], which computes and
     /// returns it.
     pub content_hash: Option<String>,
@@ -100,15 +108,23 @@ impl Checkpoint {
             normalizer,
             weights,
             training,
+            domain: None,
             content_hash: None,
         }
+    }
+
+    /// The same checkpoint with its operating domain recorded.
+    pub fn with_domain(mut self, domain: OperatingDomain) -> Self {
+        self.domain = Some(domain);
+        self
     }
 
     /// The model for inference, carrying the content hash and the training record.
     pub fn into_model(self) -> Result<LstmModel, ModelError> {
         Ok(
             LstmModel::new(self.name, self.dt, self.normalizer, self.weights)?
-                .with_provenance(self.content_hash, self.training),
+                .with_provenance(self.content_hash, self.training)
+                .with_domain(self.domain),
         )
     }
 }
@@ -232,6 +248,8 @@ struct Meta {
     hidden: Vec<usize>,
     normalizer: Normalizer,
     training: Value,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    domain: Option<OperatingDomain>,
 }
 
 const META_FIELDS: [&str; 8] = [
@@ -279,6 +297,7 @@ pub fn save(dir: impl AsRef<Path>, checkpoint: &Checkpoint) -> Result<String, Ch
         hidden: checkpoint.weights.hidden(),
         normalizer: checkpoint.normalizer,
         training: checkpoint.training.clone(),
+        domain: checkpoint.domain.clone(),
     };
     let json_err = |e: serde_json::Error| CheckpointError::Json {
         path: dir.join(META_FILE),
@@ -464,6 +483,7 @@ pub fn load(dir: impl AsRef<Path>) -> Result<Checkpoint, CheckpointError> {
         normalizer: meta.normalizer,
         weights,
         training: meta.training,
+        domain: meta.domain,
         content_hash: Some(recorded),
     })
 }

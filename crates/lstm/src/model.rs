@@ -48,6 +48,7 @@ pub struct LstmModel {
     state_len: usize,
     content_hash: Option<String>,
     training: serde_json::Value,
+    domain: Option<platoon_core::OperatingDomain>,
 }
 
 impl LstmModel {
@@ -72,6 +73,7 @@ impl LstmModel {
             weights,
             content_hash: None,
             training: serde_json::Value::Null,
+            domain: None,
         })
     }
 
@@ -109,6 +111,17 @@ impl LstmModel {
     /// The content hash of the checkpoint it was loaded from (`None` when built in memory).
     pub fn content_hash(&self) -> Option<&str> {
         self.content_hash.as_deref()
+    }
+
+    /// Records the region of inputs the training data covers (see `platoon_core::drive`).
+    pub fn with_domain(mut self, domain: Option<platoon_core::OperatingDomain>) -> Self {
+        self.domain = domain;
+        self
+    }
+
+    /// The region of inputs the training data covers, when the checkpoint records it.
+    pub fn domain(&self) -> Option<&platoon_core::OperatingDomain> {
+        self.domain.as_ref()
     }
 
     /// The checkpoint's training record (`null` when built in memory).

@@ -89,6 +89,10 @@ pub struct Metrics {
     pub retries: Counter,
     /// Vehicles whose acceleration the safety layer changed.
     pub limited: Counter,
+    /// Drop-in vehicle-steps outside the model's operating domain (model weight < 1).
+    pub out_of_domain: Counter,
+    /// Drop-in vehicle-steps braking harder than the vehicle's decel (safe speed).
+    pub emergency_braking: Counter,
     /// Open sessions.
     pub sessions_active: Gauge,
     /// Vehicles held over all sessions.
@@ -221,6 +225,18 @@ impl Metrics {
                 "counter",
                 "Accelerations changed by the safety layer.",
                 self.limited.get() as i64,
+            ),
+            (
+                "platoon_out_of_domain_total",
+                "counter",
+                "Drop-in vehicle-steps outside the model's operating domain.",
+                self.out_of_domain.get() as i64,
+            ),
+            (
+                "platoon_emergency_braking_total",
+                "counter",
+                "Drop-in vehicle-steps braking beyond the vehicle's decel (safe speed).",
+                self.emergency_braking.get() as i64,
             ),
             (
                 "platoon_sessions_active",

@@ -1,24 +1,37 @@
 //! The model a server serves: the car-following model plus what `GetModel` says about it.
 
 use crate::pb;
-use platoon_core::{CarFollowingModel, Idm, Metres, Seconds};
+use platoon_core::{CarFollowingModel, Idm, OperatingDomain, Seconds};
 use platoon_lstm::LstmModel;
 use std::sync::Arc;
 
-/// Length assumed for a leader when a request carries none: 4.7 m, the project's default (the
-/// mean length of the EMD-reconstructed I-80 vehicles; see `platoon eval`).
-pub const DEFAULT_LEADER_LENGTH: Metres = Metres(4.7);
-
-/// Spacing given to a vehicle that has no leader (`has_leader = false`), with the leader speed
-/// set to the vehicle's own speed: a leader far ahead driving at the same speed. 120 m is beyond
-/// every spacing of the I-80 training windows, so the model sees "no interaction".
-pub const FREE_ROAD_SPACING: Metres = Metres(120.0);
+pub use platoon_core::{DEFAULT_LEADER_LENGTH, FREE_ROAD_SPACING};
 
 /// A loaded model and its description. Sessions hold an `Arc` of it: a session keeps the model
 /// it was opened with for its whole life.
 pub struct ServedModel {
     model: Arc<dyn CarFollowingModel>,
+    domain: Option<OperatingDomain>,
     info: pb::ModelInfo,
+}
+
+fn domain_info(d: &OperatingDomain) -> pb::OperatingDomain {
+    let range = |name: &str, unit: &str, r: &platoon_core::drive::InputRange| pb::InputRange {
+        name: name.into(),
+        unit: unit.into(),
+        low: r.low,
+        high: r.high,
+        margin: r.margin,
+    };
+    pb::OperatingDomain {
+        quantile: d.quantile,
+        inputs: vec![
+            range("speed", "m/s", &d.speed_mps),
+            range("delta_v", "m/s", &d.delta_v_mps),
+            range("spacing", "m", &d.spacing_m),
+        ],
+        samples: d.samples,
+    }
 }
 
 impl std::fmt::Debug for ServedModel {
@@ -68,9 +81,11 @@ impl ServedModel {
             .to_string(),
             default_leader_length_m: DEFAULT_LEADER_LENGTH.get(),
             free_road_spacing_m: FREE_ROAD_SPACING.get(),
+            domain: None,
         };
         Self {
             model: Arc::new(model),
+            domain: None,
             info,
         }
     }
@@ -91,11 +106,18 @@ impl ServedModel {
             training_json: model.training().to_string(),
             default_leader_length_m: DEFAULT_LEADER_LENGTH.get(),
             free_road_spacing_m: FREE_ROAD_SPACING.get(),
+            domain: model.domain().map(domain_info),
         };
         Self {
+            domain: model.domain().cloned(),
             model: Arc::new(model),
             info,
         }
+    }
+
+    /// The region of inputs the model's training data covers, if recorded.
+    pub fn domain(&self) -> Option<&OperatingDomain> {
+        self.domain.as_ref()
     }
 
     /// The car-following model.

@@ -125,8 +125,8 @@ impl CarFollowingService {
         }
         let why = lock(&self.shared.tombstones).0.get(id).copied();
         Err(Status::not_found(match why {
-            Some(why) => format!("session_id {id:?} {why}"),
-            None => format!("session_id {id:?} is unknown"),
+            Some(why) => format!("session_id {} {why}", crate::bounded_text(id, 64)),
+            None => format!("session_id {} is unknown", crate::bounded_text(id, 64)),
         }))
     }
 
@@ -170,20 +170,31 @@ impl CarFollowingService {
         if !(req.dt_s.is_finite() && req.dt_s > 0.0) {
             return Err(Status::invalid_argument(format!(
                 "dt_s = {}: must be finite and > 0 (the simulation step length in seconds)",
-                req.dt_s
+                crate::bounded_number(req.dt_s)
             )));
         }
+        let drop_in = req.drop_in.is_some_and(|d| d.enabled);
+        // A drop-in session runs the model at its own dt inside any simulation step (action
+        // steps); a raw session is the model alone, at the dt it was trained at.
         if let Some(mdt) = model.dt()
-            && (mdt.get() - req.dt_s).abs() > platoon_lstm::DT_TOLERANCE_S
+            && !drop_in
+            && !platoon_core::same_dt(mdt, Seconds(req.dt_s))
         {
             return Err(Status::failed_precondition(format!(
-                "dt_s = {} but model {} was trained at dt = {} s; run the simulation at step length {} s \
-                 or serve a model trained at {} s",
-                req.dt_s,
+                "dt_s = {} but model {} was trained at dt = {} s; run the simulation at step length {} s, \
+                 open the session with drop_in (the model then decides every {} s), or serve a model \
+                 trained at that dt",
+                crate::bounded_number(req.dt_s),
                 model.info().name,
                 mdt.get(),
                 mdt.get(),
-                req.dt_s
+                mdt.get(),
+            )));
+        }
+        if drop_in && req.dt_s > 3600.0 {
+            return Err(Status::invalid_argument(format!(
+                "dt_s = {}: a drop-in session steps at most 3600 s at once",
+                crate::bounded_number(req.dt_s)
             )));
         }
         let timeout = |name: &str, x: f64, default: Duration| -> Result<Duration, Status> {
@@ -236,6 +247,7 @@ impl CarFollowingService {
             vehicle_idle,
             session_idle,
             max_vehicles: limits.max_vehicles_per_session,
+            drop_in,
         };
         let session = Session::new(id.clone(), model.clone(), opts, self.shared.metrics.clone());
         {
@@ -250,7 +262,7 @@ impl CarFollowingService {
         }
         self.shared.metrics.sessions_active.add(1);
         tracing::info!(
-            session = %id, client = %req.client_name, dt_s = req.dt_s, safety = safety.any(),
+            session = %id, client = %crate::bounded_text(&req.client_name, 128), dt_s = req.dt_s, safety = safety.any(), drop_in,
             "session opened"
         );
         Ok(pb::OpenSessionResponse {
@@ -274,7 +286,10 @@ impl CarFollowingService {
         if !self.remove(&req.session_id, "was closed by CloseSession") {
             // Closed concurrently by another call or the sweeper.
             return Err(self.lookup(&req.session_id).err().unwrap_or_else(|| {
-                Status::not_found(format!("session_id {:?} is closed", req.session_id))
+                Status::not_found(format!(
+                    "session_id {} is closed",
+                    crate::bounded_text(&req.session_id, 64)
+                ))
             }));
         }
         tracing::info!(session = %req.session_id, steps = resp.steps, "session closed");

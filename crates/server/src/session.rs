@@ -9,10 +9,13 @@
 //! every step (SUMO does) is stepped in place; any other order, an ended vehicle or an eviction
 //! rebuilds the layout once.
 
+use crate::dropin;
 use crate::metrics::Metrics;
 use crate::pb::{StepRequest, StepResponse};
 use crate::served::{DEFAULT_LEADER_LENGTH, FREE_ROAD_SPACING, ServedModel};
-use platoon_core::{FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared, Seconds};
+use platoon_core::{
+    FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared, Seconds, Situation, drive,
+};
 use std::collections::HashMap;
 use std::hash::{BuildHasher, Hasher};
 use std::sync::Arc;
@@ -80,6 +83,9 @@ pub struct SessionOptions {
     pub session_idle: Duration,
     /// Most vehicles held at once.
     pub max_vehicles: usize,
+    /// Drop-in driving (`platoon_core::drive`): domain blend, free-road fallback, vehicle limits,
+    /// safe speed, action steps for a dt other than the model's.
+    pub drop_in: bool,
 }
 
 /// A fast hasher for vehicle ids, keyed per session so ids cannot be chosen to collide.
@@ -133,6 +139,9 @@ pub struct Session {
     rows: Vec<(u64, Instant)>,
     /// `[rows.len() * state_len]`.
     state: Vec<f32>,
+    /// `[rows.len()]`: drop-in sessions hold each vehicle's last model acceleration between
+    /// model decisions (NaN until its first one); empty otherwise.
+    held: Vec<f64>,
     last: Option<Applied>,
     steps: u64,
     last_active: Instant,
@@ -145,6 +154,8 @@ pub struct Session {
     request_rows: Vec<Option<usize>>,
     inputs: Vec<FollowerInput>,
     accel: Vec<MetresPerSecondSquared>,
+    situations: Vec<Situation>,
+    model_inputs: Vec<FollowerInput>,
 }
 
 impl std::fmt::Debug for Session {
@@ -192,6 +203,7 @@ impl Session {
             index: HashMap::with_hasher(IdHashBuilder(key)),
             rows: Vec::new(),
             state: Vec::new(),
+            held: Vec::new(),
             last: None,
             steps: 0,
             last_active: Instant::now(),
@@ -201,6 +213,8 @@ impl Session {
             request_rows: Vec::new(),
             inputs: Vec::new(),
             accel: Vec::new(),
+            situations: Vec::new(),
+            model_inputs: Vec::new(),
         }
     }
 
@@ -245,8 +259,8 @@ impl Session {
     pub fn step(&mut self, req: StepRequest, now: Instant) -> Result<StepResponse, Status> {
         if self.closed {
             return Err(Status::not_found(format!(
-                "session_id {:?} was closed",
-                self.id
+                "session_id {} was closed",
+                crate::bounded_text(&self.id, 64)
             )));
         }
         let n = req.vehicle_ids.len();
@@ -315,6 +329,9 @@ impl Session {
             if let Some(&l) = req.leader_length_m.get(i) {
                 check_value("leader_length_m", i, l, true)?;
             }
+        }
+        if self.opts.drop_in {
+            dropin::validate(&req, n)?;
         }
 
         // Ids: no duplicates; ended ids not stepped; the vehicle limit after the step.
@@ -398,26 +415,42 @@ impl Session {
         }
         self.accel.clear();
         self.accel.resize(n, MetresPerSecondSquared::ZERO);
-        let sl = self.state_len;
-        self.model
-            .model()
-            .step(&self.inputs, &mut self.state[..n * sl], &mut self.accel);
-
         let dt = self.opts.dt.get();
-        let safety = self.opts.safety;
         let mut acceleration = Vec::with_capacity(n);
         let mut limited = Vec::with_capacity(n);
         let mut limited_count = 0u64;
-        for i in 0..n {
-            let a = self.accel[i].get();
-            if safety.any() {
-                let (a2, hit) = safety.apply(a, &self.inputs[i], has_leader(i), dt);
-                acceleration.push(a2);
-                limited.push(hit);
-                limited_count += u64::from(hit);
-            } else {
-                acceleration.push(a);
-                limited.push(false);
+        let mut model_weight = Vec::new();
+        let (mut out_of_domain, mut emergency) = (0u32, 0u32);
+        if self.opts.drop_in {
+            self.drop_in_step(&req, n, &has_leader);
+            model_weight.reserve(n);
+            let domain = self.model.domain();
+            for (i, sit) in self.situations.iter().enumerate() {
+                let d = drive::decide(self.held[i], sit, domain, self.opts.dt);
+                acceleration.push(d.accel.get());
+                limited.push(d.limited);
+                model_weight.push(d.model_weight);
+                limited_count += u64::from(d.limited);
+                out_of_domain += u32::from(d.model_weight < 1.0);
+                emergency += u32::from(d.emergency);
+            }
+        } else {
+            let sl = self.state_len;
+            self.model
+                .model()
+                .step(&self.inputs, &mut self.state[..n * sl], &mut self.accel);
+            let safety = self.opts.safety;
+            for i in 0..n {
+                let a = self.accel[i].get();
+                if safety.any() {
+                    let (a2, hit) = safety.apply(a, &self.inputs[i], has_leader(i), dt);
+                    acceleration.push(a2);
+                    limited.push(hit);
+                    limited_count += u64::from(hit);
+                } else {
+                    acceleration.push(a);
+                    limited.push(false);
+                }
             }
         }
         let response = StepResponse {
@@ -426,12 +459,17 @@ impl Session {
             limited,
             new_vehicles: new_vehicles as u32,
             ended_freed: ended_freed as u32,
+            model_weight,
+            out_of_domain,
+            emergency_braking: emergency,
         };
         self.metrics
             .vehicles_active
             .add(self.rows.len() as i64 - before as i64);
         self.metrics.vehicle_steps.add(n as u64);
         self.metrics.limited.add(limited_count);
+        self.metrics.out_of_domain.add(u64::from(out_of_domain));
+        self.metrics.emergency_braking.add(u64::from(emergency));
         self.steps += 1;
         self.last_active = now;
         self.last = Some(Applied {
@@ -439,6 +477,60 @@ impl Session {
             response: response.clone(),
         });
         Ok(response)
+    }
+
+    /// The model's part of a drop-in step for rows `0..n` (= the request's vehicles, in order):
+    /// each vehicle's situation, then as many model steps as model-dt boundaries fall into this
+    /// simulation step ([`dropin::model_steps`]; 0 = keep the held decision), on the inputs
+    /// [`Situation::model_input`] shows, clamped to the model's domain. Over several model steps
+    /// the leader (or stop point) is extrapolated at constant speed and the follower integrated
+    /// with Euler at the model's dt; the held acceleration is then the mean over them.
+    fn drop_in_step(&mut self, req: &StepRequest, n: usize, has_leader: &dyn Fn(usize) -> bool) {
+        self.situations.clear();
+        for i in 0..n {
+            self.situations
+                .push(dropin::situation(req, i, self.inputs[i], has_leader(i)));
+        }
+        let model_dt = self.model.dt().unwrap_or(self.opts.dt);
+        let substeps = dropin::model_steps(self.steps, self.opts.dt, model_dt);
+        if substeps == 0 {
+            return;
+        }
+        let domain = self.model.domain();
+        let dm = model_dt.get();
+        self.model_inputs.clear();
+        self.model_inputs
+            .extend(self.situations.iter().map(|s| s.model_input().0));
+        let start: Vec<f64> = self.model_inputs.iter().map(|m| m.speed.get()).collect();
+        let sl = self.state_len;
+        let mut clamped = Vec::with_capacity(n);
+        for j in 0..substeps {
+            clamped.clear();
+            clamped.extend(
+                self.model_inputs
+                    .iter()
+                    .map(|m| domain.map_or(*m, |d| d.clamp(m))),
+            );
+            self.model
+                .model()
+                .step(&clamped, &mut self.state[..n * sl], &mut self.accel);
+            for i in 0..n {
+                let a = self.accel[i].get();
+                if j == 0 {
+                    self.held[i] = a;
+                }
+                let m = &mut self.model_inputs[i];
+                let v = (m.speed.get() + a * dm).max(0.0);
+                m.spacing = m.spacing + Metres((m.leader_speed.get() - v) * dm);
+                m.speed = MetresPerSecond(v);
+            }
+        }
+        if substeps > 1 {
+            let span = f64::from(substeps) * dm;
+            for i in 0..n {
+                self.held[i] = (self.model_inputs[i].speed.get() - start[i]) / span;
+            }
+        }
     }
 
     /// Makes rows `0..ids.len()` hold `ids` in order (new vehicles with zero state), the other
@@ -460,15 +552,23 @@ impl Session {
                 }
             }
             self.state.resize(self.rows.len() * sl, 0.0);
+            if self.opts.drop_in {
+                self.held.resize(self.rows.len(), f64::NAN);
+            }
             return;
         }
+        let keep_held = self.opts.drop_in;
         let mut rows = Vec::with_capacity(self.rows.len().max(ids.len()));
         let mut state = Vec::with_capacity(self.state.len().max(ids.len() * sl));
+        let mut held = Vec::new();
         for (i, &id) in ids.iter().enumerate() {
             rows.push((id, now));
             match self.request_rows[i] {
                 Some(r) => state.extend_from_slice(&self.state[r * sl..(r + 1) * sl]),
                 None => state.resize(state.len() + sl, 0.0),
+            }
+            if keep_held {
+                held.push(self.request_rows[i].map_or(f64::NAN, |r| self.held[r]));
             }
         }
         let mut stepped = vec![false; self.rows.len()];
@@ -479,6 +579,9 @@ impl Session {
             if !stepped[r] {
                 rows.push((id, seen));
                 state.extend_from_slice(&self.state[r * sl..(r + 1) * sl]);
+                if keep_held {
+                    held.push(self.held[r]);
+                }
             }
         }
         self.index.clear();
@@ -487,6 +590,7 @@ impl Session {
         }
         self.rows = rows;
         self.state = state;
+        self.held = held;
     }
 
     /// Frees every row for which `drop(row, last stepped)` is true, keeping the others in order.
@@ -494,12 +598,17 @@ impl Session {
         let sl = self.state_len;
         let mut kept_rows = Vec::with_capacity(self.rows.len());
         let mut kept_state = Vec::with_capacity(self.state.len());
+        let mut kept_held = Vec::new();
         for (r, &(id, seen)) in self.rows.iter().enumerate() {
             if !drop(r, seen) {
                 kept_rows.push((id, seen));
                 kept_state.extend_from_slice(&self.state[r * sl..(r + 1) * sl]);
+                if let Some(&h) = self.held.get(r) {
+                    kept_held.push(h);
+                }
             }
         }
+        self.held = kept_held;
         let removed = self.rows.len() - kept_rows.len();
         self.index.clear();
         for (r, &(id, _)) in kept_rows.iter().enumerate() {
@@ -528,6 +637,7 @@ impl Session {
         self.metrics.vehicles_active.add(-(self.rows.len() as i64));
         self.rows.clear();
         self.state.clear();
+        self.held.clear();
         self.index.clear();
     }
 }
@@ -546,6 +656,14 @@ fn same_inputs(a: &StepRequest, b: &StepRequest) -> bool {
         && bits(&a.leader_length_m).eq(bits(&b.leader_length_m))
         && a.has_leader == b.has_leader
         && a.ended_ids == b.ended_ids
+        && bits(&a.allowed_speed_mps).eq(bits(&b.allowed_speed_mps))
+        && bits(&a.max_accel_mps2).eq(bits(&b.max_accel_mps2))
+        && bits(&a.decel_mps2).eq(bits(&b.decel_mps2))
+        && bits(&a.emergency_decel_mps2).eq(bits(&b.emergency_decel_mps2))
+        && bits(&a.min_gap_m).eq(bits(&b.min_gap_m))
+        && bits(&a.time_headway_s).eq(bits(&b.time_headway_s))
+        && bits(&a.leader_decel_mps2).eq(bits(&b.leader_decel_mps2))
+        && bits(&a.stop_distance_m).eq(bits(&b.stop_distance_m))
 }
 
 #[cfg(test)]
@@ -569,6 +687,7 @@ mod tests {
                 vehicle_idle: Duration::from_secs(60),
                 session_idle: Duration::from_secs(60),
                 max_vehicles,
+                drop_in: false,
             },
             Arc::new(Metrics::default()),
         )

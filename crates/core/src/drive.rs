@@ -1,0 +1,575 @@
+//! Drop-in driving: what a car-following model needs around it to be used in a simulator the way
+//! SUMO's own models are.
+//!
+//! A learned model is fitted to some traffic (the shipped Int-LSTM: congested I-80, 95 % of speeds
+//! below 12.5 m/s). Asked to drive on a free road at 30 m/s, behind a truck, or at a red light, it
+//! answers from outside everything it has seen. SUMO's models all guarantee a *safe speed* and
+//! respect the vehicle type and the road; [`decide`] gives any model the same frame:
+//!
+//! 1. **Operating domain.** A model records the region of inputs its training data covers
+//!    ([`OperatingDomain`], per-input quantiles). Inside it the model drives; outside it a
+//!    documented fallback drives; in a margin around it the two are blended linearly
+//!    ([`OperatingDomain::weight`]), so no acceleration jumps at the edge. The learned model's
+//!    own inputs are clamped to the domain plus its margin ([`OperatingDomain::clamp`]), so its
+//!    carried state never sees values it was not trained on.
+//! 2. **Fallback: IDM with the vehicle's own parameters** ([`fallback_accel`]): a = accel, b =
+//!    decel, v0 = the allowed speed, s0 = minGap, T = tau, δ = 4 — the parametrisation of SUMO's
+//!    IDM. Without a leader (or a stop point) only its free-road term acts,
+//!    a·(1 − (v/v0)⁴): the free-road law. A leader far beyond the domain's spacing range is
+//!    outside the domain (weight 0), so a leader appearing or disappearing there changes IDM's
+//!    interaction term only, which is already close to zero at that distance.
+//! 3. **Limits of the vehicle and the road** ([`VehicleLimits`]): a ≤ accel; a ≥ −decel (what
+//!    the driver does by choice); the next speed ≤ the allowed speed (vType maxSpeed, lane speed
+//!    limit × speedFactor), reached at no more than decel.
+//! 4. **Safe speed** ([`safe_speed`]): the next speed is capped so that the vehicle can still stop
+//!    behind its obstacle — the leader, braking at its own decel, or a standing stop point (a red
+//!    light's stop line, the end of a lane it may not leave) — braking at its comfortable decel
+//!    and keeping `min_gap`; Krauss' and Gipps' condition, written for Euler steps of dt. Only
+//!    this cap may ask for more than decel, up to the emergency deceleration (what SUMO does).
+//!
+//! Units are SI; gaps are bumper to bumper. Everything here is plain arithmetic on one vehicle:
+//! the server runs it per vehicle after the batched model step, and offline generation can run it
+//! too.
+
+use crate::model::FollowerInput;
+use crate::platoon::PlatoonWindow;
+use crate::units::{Metres, MetresPerSecond, MetresPerSecondSquared, Seconds};
+use serde::{Deserialize, Serialize};
+
+/// Length assumed for a leader whose length is unknown, and the reference length a stop point is
+/// presented with: 4.7 m, the mean length of the EMD-reconstructed I-80 vehicles.
+pub const DEFAULT_LEADER_LENGTH: Metres = Metres(4.7);
+
+/// Spacing given to a learned model for a vehicle with no leader, with the leader speed set to
+/// the vehicle's own speed: a leader far ahead at the same speed. 120 m is beyond every spacing
+/// of the I-80 training windows, so the model sees "no interaction".
+pub const FREE_ROAD_SPACING: Metres = Metres(120.0);
+
+/// Two step lengths are the same when they differ by no more than this (s): dt travels as text
+/// and as `f64` sums of steps, and 1e-9 s is far below any simulator's resolution.
+pub const DT_TOLERANCE_S: f64 = 1e-9;
+
+/// Whether two step lengths are the same (within [`DT_TOLERANCE_S`]).
+pub fn same_dt(a: Seconds, b: Seconds) -> bool {
+    (a.get() - b.get()).abs() <= DT_TOLERANCE_S
+}
+
+/// The range of one input that the training data covers.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InputRange {
+    /// Lower quantile of the training inputs.
+    pub low: f64,
+    /// Upper quantile of the training inputs.
+    pub high: f64,
+    /// Width of the blend band on each side: the model's weight falls linearly from 1 at the
+    /// range's edge to 0 at `margin` beyond it.
+    pub margin: f64,
+}
+
+impl InputRange {
+    /// 1 inside `[low, high]`, 0 at `margin` or further outside, linear in between.
+    pub fn weight(&self, x: f64) -> f64 {
+        let outside = if x < self.low {
+            self.low - x
+        } else if x > self.high {
+            x - self.high
+        } else {
+            return 1.0;
+        };
+        if self.margin <= 0.0 {
+            return 0.0;
+        }
+        (1.0 - outside / self.margin).clamp(0.0, 1.0)
+    }
+
+    /// `x` clamped to `[low − margin, high + margin]`.
+    pub fn clamp(&self, x: f64) -> f64 {
+        x.clamp(self.low - self.margin, self.high + self.margin)
+    }
+}
+
+/// The region of inputs a model's training data covers: for each of speed v, Δv and spacing,
+/// the range between two quantiles of the training inputs (all followers, all steps).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OperatingDomain {
+    /// The lower quantile level (e.g. 0.01; the upper one is `1 − quantile`).
+    pub quantile: f64,
+    /// Own speed v (m/s).
+    pub speed_mps: InputRange,
+    /// Δv = leader speed − own speed (m/s).
+    pub delta_v_mps: InputRange,
+    /// Front-to-front spacing (m). Its upper end is the model's interaction range.
+    pub spacing_m: InputRange,
+    /// How many input samples the ranges were measured on.
+    pub samples: u64,
+}
+
+/// The quantile level [`OperatingDomain::measure`] uses by default: 1 % and 99 %.
+pub const DOMAIN_QUANTILE: f64 = 0.01;
+
+/// Every input a follower of `window` was shown in the record: followers 1.. (vehicle `i`
+/// behind `i − 1`), every sample.
+pub fn window_inputs(window: &PlatoonWindow) -> impl Iterator<Item = FollowerInput> + '_ {
+    (1..window.vehicles()).flat_map(move |i| {
+        let length = window.lengths[i - 1].unwrap_or(DEFAULT_LEADER_LENGTH);
+        (0..window.samples()).map(move |k| FollowerInput {
+            speed: window.v[i][k],
+            leader_speed: window.v[i - 1][k],
+            spacing: window.x[i - 1][k] - window.x[i][k],
+            leader_length: length,
+        })
+    })
+}
+
+impl OperatingDomain {
+    /// Measures the domain of `inputs` (every input a model was trained on): the `quantile` and
+    /// `1 − quantile` levels of each input, each with a blend margin of a quarter of its width
+    /// (at least 1 m/s for v, 0.5 m/s for Δv and 5 m for spacing). `None` without inputs.
+    pub fn measure(inputs: impl IntoIterator<Item = FollowerInput>, quantile: f64) -> Option<Self> {
+        let (mut v, mut dv, mut s) = (Vec::new(), Vec::new(), Vec::new());
+        for i in inputs {
+            if i.speed.is_finite() && i.leader_speed.is_finite() && i.spacing.is_finite() {
+                v.push(i.speed.get());
+                dv.push(i.delta_v().get());
+                s.push(i.spacing.get());
+            }
+        }
+        if v.is_empty() {
+            return None;
+        }
+        let range = |x: &mut Vec<f64>, floor: f64| {
+            x.sort_by(f64::total_cmp);
+            let q = |p: f64| x[((x.len() - 1) as f64 * p).round() as usize];
+            let (low, high) = (q(quantile), q(1.0 - quantile));
+            InputRange {
+                low,
+                high,
+                margin: (0.25 * (high - low)).max(floor),
+            }
+        };
+        let samples = v.len() as u64;
+        Some(Self {
+            quantile,
+            speed_mps: range(&mut v, 1.0),
+            delta_v_mps: range(&mut dv, 0.5),
+            spacing_m: range(&mut s, 5.0),
+            samples,
+        })
+    }
+
+    /// The model's weight for `input`: the product of the three per-input weights; 1 well inside,
+    /// 0 outside the margins, continuous everywhere.
+    pub fn weight(&self, input: &FollowerInput) -> f64 {
+        self.speed_mps.weight(input.speed.get())
+            * self.delta_v_mps.weight(input.delta_v().get())
+            * self.spacing_m.weight(input.spacing.get())
+    }
+
+    /// `input` with v, Δv and spacing clamped to the domain plus its margins (the leader's speed
+    /// follows the clamped Δv).
+    pub fn clamp(&self, input: &FollowerInput) -> FollowerInput {
+        let v = self.speed_mps.clamp(input.speed.get());
+        let dv = self.delta_v_mps.clamp(input.delta_v().get());
+        FollowerInput {
+            speed: MetresPerSecond(v),
+            leader_speed: MetresPerSecond((v + dv).max(0.0)),
+            spacing: Metres(self.spacing_m.clamp(input.spacing.get())),
+            leader_length: input.leader_length,
+        }
+    }
+}
+
+/// What the vehicle type and the road allow one vehicle (SUMO: `getAllowedSpeed`, the vType's
+/// accel, decel, emergencyDecel, minGap and tau).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VehicleLimits {
+    /// The speed the vehicle may drive: min(vType maxSpeed, lane speed limit × speedFactor).
+    pub allowed_speed: MetresPerSecond,
+    /// The largest acceleration (vType accel).
+    pub accel: MetresPerSecondSquared,
+    /// The comfortable deceleration, positive (vType decel).
+    pub decel: MetresPerSecondSquared,
+    /// The largest deceleration in an emergency, positive (vType emergencyDecel).
+    pub emergency_decel: MetresPerSecondSquared,
+    /// The bumper gap kept to a standing obstacle (vType minGap).
+    pub min_gap: Metres,
+    /// The desired time headway of the fallback IDM (vType tau).
+    pub time_headway: Seconds,
+}
+
+impl VehicleLimits {
+    /// The paper's IDM car (Table III) on a 30 m/s road, emergency decel 9 m/s² (SUMO's default
+    /// for passenger cars): the defaults for every field a client does not send.
+    pub const PAPER_CAR: VehicleLimits = VehicleLimits {
+        allowed_speed: MetresPerSecond(30.0),
+        accel: MetresPerSecondSquared(1.4),
+        decel: MetresPerSecondSquared(2.0),
+        emergency_decel: MetresPerSecondSquared(9.0),
+        min_gap: Metres(2.0),
+        time_headway: Seconds(1.5),
+    };
+}
+
+impl Default for VehicleLimits {
+    fn default() -> Self {
+        Self::PAPER_CAR
+    }
+}
+
+/// One vehicle's situation at a decision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Situation {
+    /// Own speed and the leader as seen (for a vehicle without a leader: any leader fields,
+    /// ignored).
+    pub input: FollowerInput,
+    /// Whether there is a leader.
+    pub has_leader: bool,
+    /// The leader's comfortable deceleration (its vType decel), assumed when it brakes.
+    pub leader_decel: MetresPerSecondSquared,
+    /// Distance from the front bumper to a point the vehicle must stop before (a red or yellow
+    /// light's stop line, the end of a lane it may not continue on); `None` if there is none.
+    pub stop_distance: Option<Metres>,
+    /// What the vehicle type and the road allow.
+    pub limits: VehicleLimits,
+}
+
+/// The nearest thing ahead to stop behind: bumper gap, its speed, the deceleration it brakes with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Bumper-to-bumper gap (m).
+    pub gap: f64,
+    /// Its speed (m/s).
+    pub speed: f64,
+    /// Its braking deceleration (m/s², positive).
+    pub decel: f64,
+}
+
+impl Situation {
+    /// The nearest obstacle: the leader, or the stop point where it is nearer.
+    pub fn obstacle(&self) -> Option<Obstacle> {
+        self.nearest().map(|(o, _)| o)
+    }
+
+    /// The nearest obstacle and whether it is the stop point.
+    fn nearest(&self) -> Option<(Obstacle, bool)> {
+        let leader = self.has_leader.then(|| Obstacle {
+            gap: self.input.gap().get(),
+            speed: self.input.leader_speed.get(),
+            decel: self.leader_decel.get(),
+        });
+        let stop = self.stop_distance.map(|d| Obstacle {
+            gap: d.get(),
+            speed: 0.0,
+            decel: 0.0,
+        });
+        match (leader, stop) {
+            (Some(l), Some(s)) if s.gap < l.gap => Some((s, true)),
+            (Some(l), _) => Some((l, false)),
+            (None, Some(s)) => Some((s, true)),
+            (None, None) => None,
+        }
+    }
+
+    /// What a car-following model is shown: the leader, or, where a stop point is nearer, a
+    /// standing leader of [`DEFAULT_LEADER_LENGTH`] at the stop point; without either, the free
+    /// road of [`FREE_ROAD_SPACING`] at the vehicle's own speed. The flag says whether there is
+    /// an obstacle.
+    pub fn model_input(&self) -> (FollowerInput, bool) {
+        let speed = self.input.speed;
+        match self.nearest() {
+            Some((o, true)) => (
+                FollowerInput {
+                    speed,
+                    leader_speed: MetresPerSecond(0.0),
+                    spacing: Metres(o.gap) + DEFAULT_LEADER_LENGTH,
+                    leader_length: DEFAULT_LEADER_LENGTH,
+                },
+                true,
+            ),
+            Some(_) => (self.input, true),
+            None => (
+                FollowerInput {
+                    speed,
+                    leader_speed: speed,
+                    spacing: FREE_ROAD_SPACING,
+                    leader_length: DEFAULT_LEADER_LENGTH,
+                },
+                false,
+            ),
+        }
+    }
+}
+
+/// The largest speed v' for the next step after which the vehicle can still stop behind the
+/// obstacle: the obstacle brakes at its `decel` from now (a standing one has speed 0), the vehicle
+/// moves one step at v' and then brakes at `own_decel`, and the bumper gap stays ≥ `min_gap`.
+///
+/// With Euler steps of dt, braking from v at b covers v²/(2b) − v·dt/2 (exactly, for v a
+/// multiple of b·dt; a little more otherwise); the condition v'·dt/2 + v'²/(2·b) ≤ gap − min_gap +
+/// d_obstacle gives v' = (−b·dt + √(b²dt² + 8·b·room))/2. 0 when there is no room.
+pub fn safe_speed(obstacle: &Obstacle, own_decel: f64, min_gap: f64, dt: f64) -> f64 {
+    let d_obstacle = if obstacle.decel > 0.0 && obstacle.speed > 0.0 {
+        (obstacle.speed * obstacle.speed / (2.0 * obstacle.decel) - obstacle.speed * dt / 2.0)
+            .max(0.0)
+    } else {
+        0.0
+    };
+    let room = obstacle.gap - min_gap + d_obstacle;
+    if room <= 0.0 || own_decel <= 0.0 {
+        return 0.0;
+    }
+    let b = own_decel;
+    (-(b * dt) + ((b * dt).powi(2) + 8.0 * b * room).sqrt()) / 2.0
+}
+
+/// The fallback model: IDM with the vehicle's own parameters (see the module documentation).
+/// `input` is what [`Situation::model_input`] shows; without an obstacle only the free-road term.
+pub fn fallback_accel(input: &FollowerInput, has_obstacle: bool, limits: &VehicleLimits) -> f64 {
+    let v = input.speed.get();
+    let a = limits.accel.get();
+    let v0 = limits.allowed_speed.get().max(0.1);
+    let free = 1.0 - (v / v0).powi(4);
+    if !has_obstacle {
+        return a * free;
+    }
+    let b = limits.decel.get();
+    let approach = v - input.leader_speed.get();
+    let s_star = limits.min_gap.get()
+        + (v * limits.time_headway.get() + v * approach / (2.0 * (a * b).sqrt())).max(0.0);
+    let s = input.gap().get().max(crate::idm::MIN_GAP.get());
+    a * (free - (s_star / s).powi(2))
+}
+
+/// What [`decide`] chose for one vehicle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    /// The acceleration to apply over the next dt (m/s²).
+    pub accel: MetresPerSecondSquared,
+    /// The model's share in it before the limits (1 = the model alone, 0 = the fallback alone).
+    pub model_weight: f64,
+    /// Whether the allowed speed or the safe speed changed the blended answer.
+    pub limited: bool,
+    /// Whether it brakes harder than the vehicle's comfortable decel (only the safe speed asks
+    /// for that).
+    pub emergency: bool,
+}
+
+/// Decides one vehicle's acceleration for the next `dt` from the model's answer `model_accel`
+/// (computed on [`Situation::model_input`], clamped to the domain; NaN when there is none yet),
+/// following the module documentation. Without a domain the model is trusted everywhere it has
+/// an obstacle.
+pub fn decide(
+    model_accel: f64,
+    situation: &Situation,
+    domain: Option<&OperatingDomain>,
+    dt: Seconds,
+) -> Decision {
+    let dt = dt.get();
+    let lim = &situation.limits;
+    let (input, has_obstacle) = situation.model_input();
+    // No obstacle, or no answer from the model yet (NaN: a vehicle between two model decisions
+    // that has not had its first), and the fallback drives alone.
+    let weight = match (has_obstacle && model_accel.is_finite(), domain) {
+        (false, _) => 0.0,
+        (true, Some(d)) => d.weight(&input),
+        (true, None) => 1.0,
+    };
+    let model = if weight > 0.0 { model_accel } else { 0.0 };
+    let fallback = if weight < 1.0 {
+        fallback_accel(&input, has_obstacle, lim)
+    } else {
+        0.0
+    };
+    let v = input.speed.get();
+    let decel = lim.decel.get();
+    // What the driver chooses, within what the vehicle does by choice.
+    let mut a = (weight * model + (1.0 - weight) * fallback)
+        .min(lim.accel.get())
+        .max(-decel);
+    let chosen = a;
+    // The road and the vehicle type: never above the allowed speed (slowing to it at ≤ decel).
+    a = a.min(((lim.allowed_speed.get() - v) / dt).max(-decel));
+    // The safe speed: the one limit allowed to brake beyond decel.
+    if let Some(o) = situation.obstacle() {
+        let cap = (safe_speed(&o, decel, lim.min_gap.get(), dt) - v) / dt;
+        a = a.min(cap);
+    }
+    a = a.max(-lim.emergency_decel.get()).max(-v / dt);
+    Decision {
+        accel: MetresPerSecondSquared(a),
+        model_weight: weight,
+        limited: a != chosen,
+        emergency: a < -decel - 1e-9,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn domain() -> OperatingDomain {
+        OperatingDomain {
+            quantile: 0.01,
+            speed_mps: InputRange {
+                low: 0.0,
+                high: 14.0,
+                margin: 3.5,
+            },
+            delta_v_mps: InputRange {
+                low: -4.0,
+                high: 4.0,
+                margin: 2.0,
+            },
+            spacing_m: InputRange {
+                low: 6.0,
+                high: 40.0,
+                margin: 8.5,
+            },
+            samples: 1,
+        }
+    }
+
+    fn situation(v: f64, vl: f64, spacing: f64, has_leader: bool) -> Situation {
+        Situation {
+            input: FollowerInput {
+                speed: MetresPerSecond(v),
+                leader_speed: MetresPerSecond(vl),
+                spacing: Metres(spacing),
+                leader_length: Metres(4.7),
+            },
+            has_leader,
+            leader_decel: MetresPerSecondSquared(2.0),
+            stop_distance: None,
+            limits: VehicleLimits::PAPER_CAR,
+        }
+    }
+
+    #[test]
+    fn weight_is_continuous_at_the_edges() {
+        let r = InputRange {
+            low: 0.0,
+            high: 10.0,
+            margin: 2.0,
+        };
+        assert_eq!(r.weight(5.0), 1.0);
+        assert_eq!(r.weight(10.0), 1.0);
+        assert!((r.weight(11.0) - 0.5).abs() < 1e-12);
+        assert_eq!(r.weight(12.0), 0.0);
+        assert_eq!(r.weight(100.0), 0.0);
+        assert!((r.weight(10.0 + 1e-9) - 1.0).abs() < 1e-8);
+        assert_eq!(r.clamp(50.0), 12.0);
+    }
+
+    #[test]
+    fn measure_takes_quantiles_of_all_inputs() {
+        let inputs = (0..=100).map(|i| FollowerInput {
+            speed: MetresPerSecond(i as f64 / 10.0),
+            leader_speed: MetresPerSecond(i as f64 / 10.0),
+            spacing: Metres(10.0 + i as f64),
+            leader_length: Metres(4.7),
+        });
+        let d = OperatingDomain::measure(inputs, 0.01).unwrap();
+        assert_eq!((d.speed_mps.low, d.speed_mps.high), (0.1, 9.9));
+        assert_eq!((d.spacing_m.low, d.spacing_m.high), (11.0, 109.0));
+        assert_eq!(d.delta_v_mps.margin, 0.5);
+        assert_eq!(d.samples, 101);
+        assert!(OperatingDomain::measure([], 0.01).is_none());
+    }
+
+    /// On a free road the vehicle follows IDM's free term to the allowed speed and never passes it.
+    #[test]
+    fn free_road_goes_to_the_allowed_speed_and_stays_below() {
+        let d = domain();
+        let mut v = 0.0;
+        for _ in 0..600 {
+            let s = situation(v, 0.0, 0.0, false);
+            // A model that always wants to accelerate hard: outside its domain it has no say.
+            let dec = decide(5.0, &s, Some(&d), Seconds(0.5));
+            assert_eq!(dec.model_weight, 0.0);
+            v = (v + dec.accel.get() * 0.5).max(0.0);
+            assert!(v <= 30.0 + 1e-9, "{v}");
+        }
+        assert!(v > 28.5, "free-flow speed {v}");
+    }
+
+    /// Behind a standing obstacle, whatever the model asks, the vehicle stops short of it with at
+    /// least min_gap, braking beyond decel only when it must.
+    #[test]
+    fn safe_speed_stops_behind_a_standing_leader() {
+        let d = domain();
+        let (mut x, mut v) = (0.0, 25.0);
+        let leader_front = 200.0;
+        let mut hardest: f64 = 0.0;
+        for _ in 0..400 {
+            let s = situation(v, 0.0, leader_front - x, true);
+            let dec = decide(3.0, &s, Some(&d), Seconds(0.5));
+            hardest = hardest.min(dec.accel.get());
+            v = (v + dec.accel.get() * 0.5).max(0.0);
+            x += v * 0.5;
+            assert!(
+                leader_front - 4.7 - x >= 2.0 - 0.07,
+                "gap {}",
+                leader_front - 4.7 - x
+            );
+        }
+        assert!(v < 1e-6);
+        assert!(
+            hardest >= -2.0 - 1e-9,
+            "started far enough away to stop at decel: {hardest}"
+        );
+    }
+
+    /// A cut-in at a short gap: braking beyond decel, bounded by the emergency decel, flagged.
+    #[test]
+    fn cut_in_brakes_hard_but_within_emergency_decel() {
+        let s = situation(20.0, 15.0, 4.7 + 6.0, true);
+        let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
+        assert!(dec.emergency && dec.limited);
+        assert!(dec.accel.get() >= -9.0 && dec.accel.get() < -2.0);
+    }
+
+    #[test]
+    fn allowed_speed_caps_and_slows_at_decel() {
+        let mut s = situation(20.0, 20.0, 30.0, true);
+        s.limits.allowed_speed = MetresPerSecond(13.89);
+        let dec = decide(1.0, &s, None, Seconds(0.5));
+        assert_eq!(dec.accel.get(), -2.0);
+        assert!(dec.limited && !dec.emergency);
+    }
+
+    /// A red light 40 m ahead on an empty road: stop before the line.
+    #[test]
+    fn stop_point_is_a_standing_leader() {
+        let mut s = situation(10.0, 0.0, 0.0, false);
+        s.stop_distance = Some(Metres(40.0));
+        let (inp, obstacle) = s.model_input();
+        assert!(obstacle);
+        assert_eq!(inp.leader_speed.get(), 0.0);
+        assert!((inp.gap().get() - 40.0).abs() < 1e-12);
+        let (mut x, mut v) = (0.0, 10.0);
+        for _ in 0..200 {
+            s.input.speed = MetresPerSecond(v);
+            s.stop_distance = Some(Metres(40.0 - x));
+            let dec = decide(2.0, &s, Some(&domain()), Seconds(0.5));
+            v = (v + dec.accel.get() * 0.5).max(0.0);
+            x += v * 0.5;
+        }
+        assert!(x <= 40.0 - 2.0 + 0.07 && v < 1e-6, "stopped at {x}");
+    }
+
+    /// Inside the domain the model drives alone: its answer comes back unchanged.
+    #[test]
+    fn inside_the_domain_the_model_drives() {
+        let s = situation(8.0, 8.0, 20.0, true);
+        let dec = decide(0.3, &s, Some(&domain()), Seconds(0.5));
+        assert_eq!(dec.model_weight, 1.0);
+        assert_eq!(dec.accel.get(), 0.3);
+        assert!(!dec.limited);
+    }
+
+    #[test]
+    fn same_dt_tolerates_rounding_only() {
+        assert!(same_dt(Seconds(0.1 + 0.2), Seconds(0.3)));
+        assert!(!same_dt(Seconds(0.5), Seconds(0.5001)));
+    }
+}

@@ -1,0 +1,188 @@
+//! The drop-in columns of a `StepRequest` (vehicle limits and stop points): validation and the
+//! per-vehicle [`Situation`] that `platoon_core::drive` decides on.
+
+use crate::pb::StepRequest;
+use platoon_core::{
+    FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared, Seconds, Situation,
+    VehicleLimits,
+};
+use tonic::Status;
+
+/// The drop-in arrays, by name, with the rule each value must meet.
+fn columns(req: &StepRequest) -> [(&'static str, &[f64], Rule); 8] {
+    [
+        ("allowed_speed_mps", &req.allowed_speed_mps, Rule::Positive),
+        ("max_accel_mps2", &req.max_accel_mps2, Rule::Positive),
+        ("decel_mps2", &req.decel_mps2, Rule::Positive),
+        (
+            "emergency_decel_mps2",
+            &req.emergency_decel_mps2,
+            Rule::Positive,
+        ),
+        ("min_gap_m", &req.min_gap_m, Rule::NonNegative),
+        ("time_headway_s", &req.time_headway_s, Rule::Positive),
+        ("leader_decel_mps2", &req.leader_decel_mps2, Rule::Positive),
+        (
+            "stop_distance_m",
+            &req.stop_distance_m,
+            Rule::NonNegativeOrInf,
+        ),
+    ]
+}
+
+#[derive(Clone, Copy)]
+enum Rule {
+    Positive,
+    NonNegative,
+    NonNegativeOrInf,
+}
+
+impl Rule {
+    fn ok(self, x: f64) -> bool {
+        match self {
+            Rule::Positive => x.is_finite() && x > 0.0,
+            Rule::NonNegative => x.is_finite() && x >= 0.0,
+            Rule::NonNegativeOrInf => x == f64::INFINITY || (x.is_finite() && x >= 0.0),
+        }
+    }
+    fn need(self) -> &'static str {
+        match self {
+            Rule::Positive => "finite and > 0",
+            Rule::NonNegative => "finite and ≥ 0",
+            Rule::NonNegativeOrInf => "≥ 0, or +inf for none",
+        }
+    }
+}
+
+/// Checks every drop-in array: empty or one value per vehicle, each value valid, and
+/// emergency decel ≥ decel where both are given.
+pub(crate) fn validate(req: &StepRequest, n: usize) -> Result<(), Status> {
+    for (name, values, rule) in columns(req) {
+        if !values.is_empty() && values.len() != n {
+            return Err(Status::invalid_argument(format!(
+                "{name} has {} values but vehicle_ids has {n}: give one per vehicle or none",
+                values.len()
+            )));
+        }
+        if let Some((i, x)) = values.iter().enumerate().find(|(_, x)| !rule.ok(**x)) {
+            return Err(Status::invalid_argument(format!(
+                "{name}[{i}] = {}: must be {}",
+                crate::bounded_number(*x),
+                rule.need()
+            )));
+        }
+    }
+    for i in 0..n {
+        let limits = limits(req, i);
+        if limits.emergency_decel.get() < limits.decel.get() {
+            return Err(Status::invalid_argument(format!(
+                "emergency_decel_mps2[{i}] = {} is below decel_mps2[{i}] = {}",
+                limits.emergency_decel.get(),
+                limits.decel.get()
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn at(values: &[f64], i: usize) -> Option<f64> {
+    values.get(i).copied()
+}
+
+/// Vehicle `i`'s limits; fields not sent take [`VehicleLimits::PAPER_CAR`]'s values.
+pub(crate) fn limits(req: &StepRequest, i: usize) -> VehicleLimits {
+    let d = VehicleLimits::PAPER_CAR;
+    VehicleLimits {
+        allowed_speed: at(&req.allowed_speed_mps, i).map_or(d.allowed_speed, MetresPerSecond),
+        accel: at(&req.max_accel_mps2, i).map_or(d.accel, MetresPerSecondSquared),
+        decel: at(&req.decel_mps2, i).map_or(d.decel, MetresPerSecondSquared),
+        emergency_decel: at(&req.emergency_decel_mps2, i)
+            .map_or(d.emergency_decel, MetresPerSecondSquared),
+        min_gap: at(&req.min_gap_m, i).map_or(d.min_gap, Metres),
+        time_headway: at(&req.time_headway_s, i).map_or(d.time_headway, Seconds),
+    }
+}
+
+/// Vehicle `i`'s situation, from its (validated) inputs.
+pub(crate) fn situation(
+    req: &StepRequest,
+    i: usize,
+    input: FollowerInput,
+    has_leader: bool,
+) -> Situation {
+    let limits = limits(req, i);
+    Situation {
+        input,
+        has_leader,
+        leader_decel: at(&req.leader_decel_mps2, i).map_or(limits.decel, MetresPerSecondSquared),
+        stop_distance: at(&req.stop_distance_m, i)
+            .filter(|d| d.is_finite())
+            .map(Metres),
+        limits,
+    }
+}
+
+/// How many model steps of `model_dt` fall into simulation step `n` (from t = n·dt to
+/// (n+1)·dt): the model-dt boundaries k·model_dt, k ≥ 0, in [n·dt, (n+1)·dt). 1 every step when
+/// the two are equal; for shorter simulation steps 1 at the step where a model interval starts
+/// and 0 in between (the decision is held: SUMO's action steps); for longer ones 1 or more.
+pub(crate) fn model_steps(n: u64, dt: Seconds, model_dt: Seconds) -> u32 {
+    if platoon_core::same_dt(dt, model_dt) {
+        return 1;
+    }
+    let ratio = dt.get() / model_dt.get();
+    let boundaries_before = |k: u64| (k as f64 * ratio - 1e-9).ceil().max(0.0) as u64;
+    (boundaries_before(n + 1) - boundaries_before(n)) as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn steps(dt: f64, count: u64) -> Vec<u32> {
+        (0..count)
+            .map(|n| model_steps(n, Seconds(dt), Seconds(0.5)))
+            .collect()
+    }
+
+    #[test]
+    fn action_steps_follow_model_dt_boundaries() {
+        assert_eq!(steps(0.5, 4), vec![1, 1, 1, 1]);
+        assert_eq!(steps(0.1, 11), vec![1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]);
+        assert_eq!(steps(0.25, 5), vec![1, 0, 1, 0, 1]);
+        assert_eq!(steps(1.0, 3), vec![2, 2, 2]);
+        // 0.2 s: decisions at 0, 0.4, 1.0, 1.4, 2.0 s… — on average one per 0.5 s.
+        let s = steps(0.2, 50);
+        assert_eq!(s.iter().sum::<u32>(), 20);
+        assert_eq!(&s[..6], &[1, 0, 1, 0, 0, 1]);
+    }
+
+    #[test]
+    fn validation_names_the_field_and_index() {
+        let req = StepRequest {
+            vehicle_ids: vec![1, 2],
+            speed_mps: vec![0.0; 2],
+            leader_speed_mps: vec![0.0; 2],
+            spacing_m: vec![10.0; 2],
+            decel_mps2: vec![2.0, -1.0],
+            ..Default::default()
+        };
+        let e = validate(&req, 2).unwrap_err();
+        assert!(
+            e.message().contains("decel_mps2[1] = -1"),
+            "{}",
+            e.message()
+        );
+        let req = StepRequest {
+            stop_distance_m: vec![f64::INFINITY],
+            ..Default::default()
+        };
+        assert!(validate(&req, 1).is_ok());
+        let req = StepRequest {
+            emergency_decel_mps2: vec![1.0],
+            ..Default::default()
+        };
+        let e = validate(&req, 1).unwrap_err();
+        assert!(e.message().contains("below decel"), "{}", e.message());
+    }
+}
