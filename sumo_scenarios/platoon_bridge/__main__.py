@@ -47,7 +47,7 @@ def _replay_args(p: argparse.ArgumentParser) -> None:
 
 
 @contextlib.contextmanager
-def _session(a, client_name: str, dt: float):
+def _session(a, client_name: str, dt: float, drop_in: bool = False):
     """Yields an open session (spawning a server first if asked)."""
     from .client import Client
     from .server import LocalServer
@@ -69,7 +69,8 @@ def _session(a, client_name: str, dt: float):
                 safety["max_decel_mps2"] = a.max_decel
             if getattr(a, "max_accel", None) is not None:
                 safety["max_accel_mps2"] = a.max_accel
-            session = client.open_session(dt, client_name=client_name, safety=safety or None)
+            session = client.open_session(dt, client_name=client_name, safety=safety or None,
+                                          drop_in=drop_in)
             try:
                 yield session
             finally:
@@ -140,18 +141,45 @@ def cmd_scenario(a) -> int:
     from . import scenario
     cfg = scenario.resolve_config(a.config)
     vtypes = [s for s in (a.vtypes or "").split(",") if s]
+    fail_on = _fail_on(a.fail_on)
     if a.sumo_only:
         res = scenario.run(cfg, None, vtypes, a.end, use_traci=a.traci, seed=a.seed,
                            on_server_loss=a.on_server_loss)
     else:
-        with _session(a, f"platoon_bridge scenario {cfg.name}", scenario.step_length(cfg)) as s:
+        with _session(a, f"platoon_bridge scenario {cfg.name}", scenario.step_length(cfg),
+                      drop_in=True) as s:
             res = scenario.run(cfg, s, vtypes, a.end, use_traci=a.traci, seed=a.seed,
                                on_server_loss=a.on_server_loss,
                                leader_length_as=a.leader_length_as)
     summary = scenario.write_outputs(a.out, res)
     scenario.print_summary(summary)
     print(f"wrote {a.out}/{{summary.json,timespace.png}}")
-    return errors.EXIT_OK
+    if not a.sumo_only and res.driven_vehicles == 0 and not a.allow_no_driven:
+        raise UsageError(f"{cfg.name}: no vehicle was driven by the server (driven vTypes: "
+                         f"{', '.join(res.driven_types) or 'none'}; mark a vType with "
+                         f"<param key=\"platoon.driven\" value=\"true\"/> or pass --vtypes; "
+                         f"--allow-no-driven accepts such a run)")
+    failed = scenario.failures(summary, fail_on, a.min_bumper_gap)
+    for f in failed:
+        print(f"platoon_bridge: check failed (--fail-on): {f}", file=sys.stderr)
+    return errors.EXIT_REGRESSION if failed else errors.EXIT_OK
+
+
+def _fail_on(spec: str | None) -> list[str]:
+    from . import scenario
+    names = [s.strip() for s in (spec or "").split(",") if s.strip()]
+    if names == ["all"]:
+        return list(scenario.FAIL_ON)
+    bad = [n for n in names if n not in scenario.FAIL_ON]
+    if bad:
+        raise UsageError(f"--fail-on: unknown check(s) {', '.join(bad)} "
+                         f"(known: {', '.join(scenario.FAIL_ON)}, or all)")
+    return names
+
+
+def cmd_suite(a) -> int:
+    from . import suite
+    return suite.run(a, _session)
 
 
 def cmd_regress(a) -> int:
@@ -216,9 +244,28 @@ def main(argv=None) -> int:
                    help="present every leader to the model as M m long at its true bumper gap "
                         "(spacing = gap + M): for models trained on cars only, behind trucks")
     s.add_argument("--sumo-only", action="store_true",
-                   help="no server: every vehicle under SUMO's own model (the baseline)")
+                   help="no server: every vehicle under SUMO's own model (the baseline, measured "
+                        "alike on the vehicles of the marked vTypes)")
+    s.add_argument("--fail-on", metavar="CHECKS",
+                   help="exit 1 when the run has any of these (comma-separated): collision, "
+                        "speed-limit, red-light, emergency-braking, teleport, min-gap; or all")
+    s.add_argument("--min-bumper-gap", type=float, default=0.5, metavar="M",
+                   help="the smallest bumper gap the min-gap check accepts (default 0.5 m)")
+    s.add_argument("--allow-no-driven", action="store_true",
+                   help="accept a run in which the server drove no vehicle")
     s.add_argument("--out", type=Path, required=True)
     s.set_defaults(func=cmd_scenario)
+
+    u = sub.add_parser("suite", help="the shipped scenario suite, learned and SUMO-IDM: a table "
+                                     "of traffic measures and the drop-in checks; exit 1 on any "
+                                     "collision, speed-limit or red-light violation")
+    _server_args(u)
+    u.add_argument("--scenarios", help="comma-separated scenario names (default: all shipped)")
+    u.add_argument("--end", type=float, help="simulated seconds per run (default: each config's)")
+    u.add_argument("--seed", type=int, default=42)
+    u.add_argument("--out", type=Path, required=True,
+                   help="folder for suite.md, suite.json and one folder per run")
+    u.set_defaults(func=cmd_suite)
 
     g = sub.add_parser("regress", help="replay and compare with a baseline metrics file; "
                                        "exit 1 on regression")

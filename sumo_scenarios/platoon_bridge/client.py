@@ -25,6 +25,8 @@ class StepResult:
     limited: list[bool]
     new_vehicles: int
     ended_freed: int
+    out_of_domain: int = 0
+    emergency_braking: int = 0
 
 
 class IdMap:
@@ -107,10 +109,15 @@ class Client:
 
     def open_session(self, dt: float, client_name: str = "platoon_bridge", safety: dict | None = None,
                      vehicle_idle_timeout_s: float = 0.0, session_idle_timeout_s: float = 0.0,
-                     retries: int = 2) -> "Session":
+                     retries: int = 2, drop_in: bool = False) -> "Session":
+        """``drop_in``: the server's drop-in driving (domain blend, IDM fallback, the vehicle's
+        limits, safe speed, action steps for any dt); off for replays, which must be the model
+        alone."""
         req = pb2.OpenSessionRequest(dt_s=dt, client_name=client_name,
                                      vehicle_idle_timeout_s=vehicle_idle_timeout_s,
                                      session_idle_timeout_s=session_idle_timeout_s)
+        if drop_in:
+            req.drop_in.enabled = True
         if safety:
             req.safety.CopyFrom(pb2.SafetyLimits(**safety))
         try:
@@ -138,16 +145,20 @@ class Session:
         self.calls = 0
         self.call_s = 0.0
         self.limited = 0  # vehicle-steps whose acceleration the safety layer changed
+        self.out_of_domain = 0  # drop-in: vehicle-steps outside the model's operating domain
+        self.emergency_braking = 0  # drop-in: vehicle-steps braking beyond the vType's decel
+        self.vehicle_steps = 0
 
     def step(self, ids: list[int], speed: list[float], leader_speed: list[float],
              spacing: list[float], leader_length: list[float] | None = None,
              has_leader: list[bool] | None = None, ended_ids: list[int] = (),
-             names: list[str] | None = None) -> StepResult:
-        """One batched request; ``names`` (the SUMO ids) only label errors."""
+             names: list[str] | None = None, drop_in: dict | None = None) -> StepResult:
+        """One batched request; ``names`` (the SUMO ids) only label errors; ``drop_in`` holds the
+        drop-in columns by field name (``allowed_speed_mps``, ``decel_mps2``, …)."""
         req = pb2.StepRequest(session_id=self.id, step_index=self.step_index, vehicle_ids=ids,
                               speed_mps=speed, leader_speed_mps=leader_speed, spacing_m=spacing,
                               leader_length_m=leader_length or (), has_leader=has_leader or (),
-                              ended_ids=ended_ids)
+                              ended_ids=ended_ids, **(drop_in or {}))
         stub, md = self.client.stub, self.client._md()
         t0 = time.perf_counter()
         attempt = 0
@@ -169,8 +180,11 @@ class Session:
         self.calls += 1
         self.step_index += 1
         self.limited += sum(resp.limited)
+        self.out_of_domain += resp.out_of_domain
+        self.emergency_braking += resp.emergency_braking
+        self.vehicle_steps += len(ids)
         return StepResult(list(resp.acceleration_mps2), list(resp.limited), resp.new_vehicles,
-                          resp.ended_freed)
+                          resp.ended_freed, resp.out_of_domain, resp.emergency_braking)
 
     def close(self):
         """Closes the session; returns (steps, vehicles) or None if the server is gone."""

@@ -1,25 +1,40 @@
 """``scenario``: any .sumocfg, the vehicles of chosen vTypes driven by the server.
 
-Each simulation step, for every driven vehicle, the bridge reads its speed and its leader from
-``vehicle.getLeader(id, LOOKAHEAD)``. SUMO's gap is bumper to bumper *minus the follower's
-minGap* (FACTS.md), so the front-to-front spacing sent to the server is
-``gap + minGap(follower) + length(leader)``, with the leader's length as ``leader_length_m``.
-Without a leader within LOOKAHEAD metres the vehicle is sent with ``has_leader = false`` (the
-server then uses its documented free-road input: spacing ``free_road_spacing_m``, 120 m, and
-leader speed = own speed). ``--leader-length-as M`` sends every leader as M metres long (spacing =
-gap + minGap + M, leader length M): the true bumper gap as a model trained on cars expects to see
-it behind a 12 m truck. A spacing below zero (vehicles overlapping after a collision) is sent
-as 0.
+The server's *drop-in* driving does what SUMO's own car-following models do (see
+``crates/core/src/drive.rs``): the learned model drives inside its operating domain, IDM with the
+vehicle's own parameters outside it (free road included), the answer respects the vType's accel,
+decel and emergencyDecel and the allowed speed, and a safe-speed cap keeps every vehicle able to
+stop behind its leader or a stop point. Each simulation step, for every driven vehicle, the bridge
+reads and sends:
 
-Driven vehicles get speed mode 0 (no SUMO safety checks, so that the model alone decides) and
-``setSpeed(max(0, v + a·dt))``; SUMO keeps their lane changing. Departures give a vehicle a fresh
-id (zero model state); arrivals and teleports end it (``ended_ids``); a vehicle that reappears
-after a teleport starts again from zero state.
+- its speed, ``vehicle.getAllowedSpeed`` (min(vType maxSpeed, lane limit × speedFactor)), its
+  vType's accel, decel, emergencyDecel, minGap and tau (read once per vType);
+- its leader from ``vehicle.getLeader(id, LOOKAHEAD)``: SUMO's gap is bumper to bumper *minus the
+  follower's minGap* (FACTS.md), so spacing = gap + minGap + leader length, with the leader's true
+  length and decel (the server shows a model trained on cars every leader at its true gap);
+- a *stop point*: the stop line of the next traffic light when it is red (or yellow, where the
+  vehicle can still stop at its decel), and the end of its lane when the lane ends before its route
+  can continue (a lane drop: it must change lanes first); the server treats it as a standing
+  obstacle.
+
+Driven vehicles get speed mode 0, because SUMO's safe-speed check *is* the vType's own
+car-following model (with an IDM vType, speed mode 31 caps every answer at IDM's): the server's
+layer takes its place. Right of way at junctions without traffic lights is not modelled (see
+README). SUMO keeps their lane changing. The user's configuration stands: the step length (any:
+the model decides at its own dt), the collision action, teleports, warnings.
+
+Every run measures, for the vehicles of the driven vTypes (also in a ``--sumo-only`` run, where SUMO
+drives them, so that the two compare): collisions, speed-limit violations, red-light violations,
+the minimum bumper gap, decelerations beyond the vType's decel (emergency brakings), the
+free-flow speed (speed samples without a leader within FREE_GAP m and no red light ahead), the
+flow per edge and the mean speed.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import sys
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -28,20 +43,31 @@ from pathlib import Path
 from .client import IdMap, Session
 from .errors import ServerLost, UsageError
 from .output import write_atomically, write_bytes_atomically
-from .sim import Sumo
+from .sim import NEUTRAL_FLAGS, Sumo
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-SHIPPED = {"ring": SCENARIOS / "ring" / "ring.sumocfg",
-           "onramp": SCENARIOS / "onramp" / "onramp.sumocfg"}
+SHIPPED = {p.parent.name: p for p in sorted(SCENARIOS.glob("*/*.sumocfg"))}
 LOOKAHEAD = 250.0
-STOP_BELOW = 0.1   # m/s: a vehicle counts as stopped below this speed …
+FREE_GAP = 150.0    # m: a vehicle without a leader this close drives freely (free-flow speed)
+STOP_BELOW = 0.1    # m/s: a vehicle counts as stopped below this speed …
 MOVING_ABOVE = 1.0  # … after having moved faster than this since its last stop
+SPEED_TOLERANCE = 1e-3  # m/s above the allowed speed before a step counts as a violation
+RED = set("rRu")    # SUMO's signal states that forbid passing (u = red-yellow)
+YELLOW = set("yY")
+FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "teleport", "min-gap")
 
 
 def resolve_config(name: str) -> Path:
     p = SHIPPED.get(name, Path(name))
     if not p.is_file():
         raise UsageError(f"{name}: no such scenario (shipped: {', '.join(SHIPPED)}) or .sumocfg file")
+    try:
+        root = ET.parse(p).getroot()
+    except ET.ParseError as e:
+        raise UsageError(f"{p}: not a SUMO configuration: {e}") from None
+    if root.tag not in ("configuration", "sumoConfiguration"):
+        raise UsageError(f"{p}: not a SUMO configuration (.sumocfg): its root element is <{root.tag}>"
+                         f"; pass the .sumocfg that names the network and the routes")
     return p.resolve()
 
 
@@ -68,6 +94,7 @@ class ScenarioResult:
     dt: float
     end: float
     model: dict
+    observed_types: list[str] = field(default_factory=list)
     samples: list[tuple[float, float, float]] = field(default_factory=list)  # (t, x, v)
     x_len: float = 0.0
     vehicle_steps: int = 0
@@ -89,28 +116,102 @@ class ScenarioResult:
     server_s: float = 0.0
     server_lost: dict | None = None
     safety_limited: int = 0
+    out_of_domain: int = 0
+    server_emergency: int = 0
     safety: dict | None = None
+    # Traffic-engineering measures over the vehicles of the observed vTypes.
+    observed_steps: int = 0
+    speed_violations: int = 0
+    max_over_allowed: float = 0.0
+    red_light_violations: list[dict] = field(default_factory=list)
+    min_gap: float = math.inf
+    max_decel: float = 0.0
+    emergency_brakings: int = 0
+    free_speed_sum: float = 0.0
+    free_steps: int = 0
+    speed_std_sum: float = 0.0
+    speed_std_steps: int = 0
+    edge_entries: dict = field(default_factory=dict)
 
 
 def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None = None,
-        use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=print,
+        use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=None,
         record: bool = True, leader_length_as: float | None = None) -> ScenarioResult:
-    """Runs ``cfg``; ``session=None`` leaves every vehicle to SUMO (the baseline)."""
-    dt = step_length(cfg)
+    """Runs ``cfg``; ``session=None`` leaves every vehicle to SUMO (the baseline), measured alike."""
     cfg_end = _cfg_value(cfg, "end")
     end = end if end is not None else (float(cfg_end) if cfg_end else 3600.0)
-    args = ["-c", str(cfg), "--seed", str(seed), "--end", repr(end), "--step-length", repr(dt)]
-    sumo = Sumo(args, use_traci=use_traci)
+    args = ["-c", str(cfg), "--seed", str(seed), "--end", repr(end)]
+    sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS)
+    log = log or (lambda msg: print(msg, file=sys.stderr))
     try:
-        return _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record,
-                    leader_length_as)
+        return _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as)
     finally:
         sumo.close()
 
 
-def _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record, leader_length_as):
-    V, S, T = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype
+class _Types:
+    """vType parameters, read once per vType (they do not change during a run)."""
+
+    def __init__(self, T):
+        self.T = T
+        self.cache: dict[str, tuple] = {}
+
+    def get(self, tid: str) -> tuple:
+        p = self.cache.get(tid)
+        if p is None:
+            T = self.T
+            decel = T.getDecel(tid)
+            p = self.cache[tid] = (T.getAccel(tid), decel, max(T.getEmergencyDecel(tid), decel),
+                                   T.getMinGap(tid), max(T.getTau(tid), 1e-3), T.getLength(tid))
+        return p
+
+
+def _can_stop(v: float, dist: float, decel: float, min_gap: float, dt: float) -> bool:
+    """Whether braking at ``decel`` stops the vehicle ``min_gap`` before a line ``dist`` ahead:
+    the server's safe speed (crates/core drive.rs) for a standing obstacle asks for no more."""
+    room = dist - min_gap
+    if room <= 0.0:
+        return v <= 0.0
+    v_safe = (-decel * dt + math.sqrt((decel * dt) ** 2 + 8.0 * decel * room)) / 2.0
+    return v_safe >= v - decel * dt - 1e-9
+
+
+def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lane_len: float,
+                   committed: set, dt: float) -> tuple[float, tuple | None]:
+    """The nearest point ahead the vehicle must stop before (inf if none), and the next traffic
+    light as (tls id, link index, distance, state) for the red-light check.
+
+    A red light is a stop point; so is a yellow one, unless the vehicle could not stop before its
+    line at its decel when it first saw it yellow: then, as in SUMO, it is committed to pass
+    (``committed`` holds (vehicle, tls, link)) — until the light turns red while it can still stop
+    at its emergency decel (SUMO's "brake hard to avoid passing a red light")."""
+    _, decel, edecel, mingap, _, _ = lim
+    stop = math.inf
+    tls = V.getNextTLS(vid)
+    nxt = tuple(tls[0]) if tls else None
+    if nxt is not None and nxt[2] < LOOKAHEAD:
+        dist, state = nxt[2], nxt[3]
+        key = (vid, nxt[0], nxt[1])
+        if state in YELLOW and key not in committed and not _can_stop(v, dist, decel, mingap, dt):
+            committed.add(key)
+        if state in RED and key in committed and _can_stop(v, dist, edecel, 0.0, dt):
+            committed.discard(key)
+        if (state in RED or state in YELLOW) and key not in committed:
+            stop = max(0.0, dist)
+    if lane_len - pos < LOOKAHEAD and not lane.startswith(":"):
+        best = V.getBestLanes(vid)
+        here = [b for b in best if b[0] == lane]
+        if here:
+            reach = max(b[1] for b in best)
+            if here[0][1] < reach - 1e-6:   # this lane ends before the best lane does
+                stop = min(stop, max(0.0, here[0][1] - pos))
+    return stop, nxt
+
+
+def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as):
+    V, S, T, L = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype, sumo.t.lane
     ring = "ring" in cfg.name
+    dt = S.getDeltaT()
     with sumo.guard("reading vTypes"):
         types = list(T.getIDList())
         if not vtypes:
@@ -118,28 +219,45 @@ def _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record, leade
     unknown = [t for t in vtypes if t not in types]
     if unknown:
         raise UsageError(f"vType(s) {', '.join(unknown)} not in {cfg.name} (it has {', '.join(types)})")
+    observed = set(vtypes)
     driven_types = set(vtypes) if session is not None else set()
     model = {}
     if session is not None:
         m = session.model
         model = {"name": m.name, "content_hash": m.content_hash, "kind": m.kind}
-    res = ScenarioResult(cfg, sumo.backend, sorted(driven_types), dt, end, model)
+    res = ScenarioResult(cfg, sumo.backend, sorted(driven_types), dt, end, model,
+                         observed_types=sorted(observed))
     idmap = IdMap()
+    vtype_params = _Types(T)
     ctrl: list[str] = []       # driven vehicles now in the network
     ctrl_set: set[str] = set()
+    watched: list[str] = []    # vehicles of the observed vTypes now in the network
+    watched_set: set[str] = set()
     ended: list[int] = []
-    min_gap: dict[str, float] = {}
-    length: dict[str, float] = {}
+    type_of: dict[str, str] = {}
     moved: dict[str, bool] = {}
     start_x: dict[str, float] = {}
+    last_speed: dict[str, float] = {}
+    last_tls: dict[str, tuple] = {}
+    edge_of: dict[str, str] = {}
+    lane_len: dict[str, float] = {}
+    committed: set[tuple] = set()
+    TL = sumo.t.trafficlight
     seen_collisions: set[tuple[str, str]] = set()
     sumo_driven = session is None
     t0 = time.perf_counter()
     C = 0.0
     if ring:
         with sumo.guard("network"):
-            C = sum(sumo.t.lane.getLength(l) for l in sumo.t.lane.getIDList())
+            C = sum(L.getLength(l) for l in L.getIDList() if not l.startswith(":"))
         res.x_len = C
+
+    def lane_length(lane: str) -> float:
+        n = lane_len.get(lane)
+        if n is None:
+            n = lane_len[lane] = L.getLength(lane)
+        return n
+
     while True:
         ts = time.perf_counter()
         with sumo.guard("simulation"):
@@ -152,12 +270,14 @@ def _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record, leade
             for vid in S.getDepartedIDList():
                 res.departed += 1
                 moved[vid] = False
-                length[vid] = V.getLength(vid)
-                min_gap[vid] = V.getMinGap(vid)
+                tid = type_of[vid] = V.getTypeID(vid)
                 if ring:
                     lane = V.getLaneID(vid)
                     start_x[vid] = V.getLanePosition(vid) + (0.0 if lane.startswith("south") else C / 2)
-                if not sumo_driven and V.getTypeID(vid) in driven_types:
+                if tid in observed:
+                    watched.append(vid)
+                    watched_set.add(vid)
+                if not sumo_driven and tid in driven_types:
                     V.setSpeedMode(vid, 0)
                     ctrl.append(vid)
                     ctrl_set.add(vid)
@@ -166,10 +286,18 @@ def _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record, leade
             res.arrived += S.getArrivedNumber()
             res.teleports += S.getStartingTeleportNumber()
             for vid in S.getEndingTeleportIDList():
-                if not sumo_driven and V.getTypeID(vid) in driven_types and vid not in ctrl_set:
+                if not sumo_driven and type_of.get(vid) in driven_types and vid not in ctrl_set:
+                    V.setSpeedMode(vid, 0)
                     ctrl.append(vid)
                     ctrl_set.add(vid)
+                if type_of.get(vid) in observed and vid not in watched_set:
+                    watched.append(vid)
+                    watched_set.add(vid)
             for vid in gone:
+                last_speed.pop(vid, None)
+                last_tls.pop(vid, None)
+                edge_of.pop(vid, None)
+                watched_set.discard(vid)
                 if vid in ctrl_set:
                     ctrl_set.discard(vid)
                     n = idmap.end(vid)
@@ -177,12 +305,18 @@ def _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record, leade
                         ended.append(n)
             if len(ctrl) != len(ctrl_set):
                 ctrl = [v for v in ctrl if v in ctrl_set]
+            if len(watched) != len(watched_set):
+                watched = [v for v in watched if v in watched_set]
             for c in S.getCollisions():
                 key = (c.collider, c.victim)
                 if key not in seen_collisions:
                     seen_collisions.add(key)
-                    res.collisions.append({"t_s": now, "collider": c.collider, "victim": c.victim,
-                                           "type": c.type, "lane": c.lane, "pos_m": c.pos})
+                    ev = {"t_s": now, "collider": c.collider, "victim": c.victim,
+                          "type": c.type, "lane": c.lane, "pos_m": c.pos}
+                    res.collisions.append(ev)
+                    if c.collider in watched_set or c.victim in watched_set:
+                        log(f"collision at t={now:g} s: {c.collider} into {c.victim} on {c.lane} "
+                            f"({c.type})")
             ids = V.getIDList()
             speeds = {}
             for vid in ids:
@@ -194,45 +328,121 @@ def _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record, leade
                 elif v < STOP_BELOW and moved.get(vid):
                     moved[vid] = False
                     res.stops += 1
+                road = V.getRoadID(vid)
+                if road and road[0] != ":" and edge_of.get(vid) != road:
+                    edge_of[vid] = road
+                    res.edge_entries[road] = res.edge_entries.get(road, 0) + 1
                 if record:
                     if ring:
                         x = (start_x.get(vid, 0.0) + V.getDistance(vid)) % C
                     else:
                         x = V.getPosition(vid)[0]
                     res.samples.append((now, x, v))
-            # The server step for every driven vehicle.
-            if ctrl and not sumo_driven:
-                req_ids, req_v, req_lv, req_s, req_ll, req_has = [], [], [], [], [], []
-                for vid in ctrl:
-                    v = speeds[vid] if vid in speeds else V.getSpeed(vid)
-                    lead = V.getLeader(vid, LOOKAHEAD)
-                    req_ids.append(idmap.get(vid))
-                    req_v.append(v)
-                    if lead and lead[0]:
-                        lid, gap = lead
-                        ll = length.get(lid) or V.getLength(lid)
-                        if leader_length_as is not None:
-                            ll = leader_length_as
-                        s = gap + min_gap[vid] + ll
-                        if s < 0.0:
-                            res.overlaps += 1
-                            s = 0.0
-                        ls = speeds.get(lid)
-                        req_lv.append(ls if ls is not None else V.getSpeed(lid))
-                        req_s.append(s)
-                        req_ll.append(ll)
-                        req_has.append(True)
-                    else:
-                        req_lv.append(v)
-                        req_s.append(0.0)
-                        req_ll.append(4.7)
-                        req_has.append(False)
-                    res.driven_vehicle_steps += 1
-                    res.driven_speed_sum += v
-                res.max_driven = max(res.max_driven, len(ctrl))
-        if ctrl and not sumo_driven:
+            if len(ids) > 1:
+                vs = list(speeds.values())
+                mean = sum(vs) / len(vs)
+                res.speed_std_sum += math.sqrt(sum((x - mean) ** 2 for x in vs) / len(vs))
+                res.speed_std_steps += 1
+            # The observed vehicles: what the server needs (if driven) and what is measured.
+            drive = ctrl and not sumo_driven
+            req = {k: [] for k in ("ids", "v", "lv", "s", "ll", "has", "allowed", "accel",
+                                   "decel", "edecel", "mingap", "tau", "ldecel", "stop")}
+            for vid in watched:
+                v = speeds[vid] if vid in speeds else V.getSpeed(vid)
+                lim = vtype_params.get(type_of[vid])
+                accel, decel, edecel, mingap, tau, _ = lim
+                allowed = V.getAllowedSpeed(vid)
+                lead = V.getLeader(vid, LOOKAHEAD)
+                lane, pos = V.getLaneID(vid), V.getLanePosition(vid)
+                stop, tls = _stop_distance(V, vid, v, lim, lane, pos, lane_length(lane),
+                                           committed, dt)
+                res.observed_steps += 1
+                over = v - allowed
+                if over > SPEED_TOLERANCE:
+                    res.speed_violations += 1
+                    if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
+                        log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "
+                            f"{allowed:.2f} m/s on {lane}")
+                res.max_over_allowed = max(res.max_over_allowed, over)
+                prev_v = last_speed.get(vid)
+                if prev_v is not None:
+                    d = (prev_v - v) / dt
+                    res.max_decel = max(res.max_decel, d)
+                    if d > decel + 1e-6:
+                        res.emergency_brakings += 1
+                last_speed[vid] = v
+                prev_tls = last_tls.get(vid)
+                # Passed the light: it is no longer the next one, or the next one's line is
+                # farther than before (a lane change only changes the link index).
+                if prev_tls is not None and prev_tls[2] < LOOKAHEAD and (
+                        tls is None or tls[0] != prev_tls[0] or tls[2] > prev_tls[2] + 1e-6):
+                    # It passed the stop line during the step just simulated, under the state
+                    # the light had in that step (SUMO switches lights before moving vehicles).
+                    state = TL.getRedYellowGreenState(prev_tls[0])
+                    k = prev_tls[1]
+                    if 0 <= k < len(state) and state[k] in RED:
+                        ev = {"t_s": now, "vehicle": vid, "tls": prev_tls[0], "link": k}
+                        res.red_light_violations.append(ev)
+                        log(f"red light passed at t={now:g} s: {vid} at {prev_tls[0]} link {k}")
+                    committed.discard((vid, prev_tls[0], prev_tls[1]))
+                if tls is not None:
+                    last_tls[vid] = tls
+                else:
+                    last_tls.pop(vid, None)
+                has = bool(lead and lead[0])
+                if has:
+                    lid, gap = lead
+                    bumper = gap + mingap
+                    if bumper < res.min_gap:
+                        res.min_gap = bumper
+                if (not has or lead[1] + mingap > FREE_GAP) and stop == math.inf:
+                    res.free_steps += 1
+                    res.free_speed_sum += v
+                if not drive or vid not in ctrl_set:
+                    continue
+                req["ids"].append(idmap.get(vid))
+                req["v"].append(v)
+                if has:
+                    ltype = type_of.get(lid) or V.getTypeID(lid)
+                    _, ldecel, _, _, _, ll = vtype_params.get(ltype)
+                    if leader_length_as is not None:
+                        ll = leader_length_as
+                    sp = gap + mingap + ll
+                    if sp < 0.0:
+                        res.overlaps += 1
+                        sp = 0.0
+                    ls = speeds.get(lid)
+                    req["lv"].append(ls if ls is not None else V.getSpeed(lid))
+                    req["s"].append(sp)
+                    req["ll"].append(ll)
+                    req["ldecel"].append(ldecel)
+                else:
+                    req["lv"].append(v)
+                    req["s"].append(0.0)
+                    req["ll"].append(4.7)
+                    req["ldecel"].append(decel)
+                req["has"].append(has)
+                req["allowed"].append(max(allowed, 1e-3))
+                req["accel"].append(accel)
+                req["decel"].append(decel)
+                req["edecel"].append(edecel)
+                req["mingap"].append(mingap)
+                req["tau"].append(tau)
+                req["stop"].append(stop)
+                res.driven_vehicle_steps += 1
+                res.driven_speed_sum += v
+            res.max_driven = max(res.max_driven, len(req["ids"]))
+        if drive and req["ids"]:
+            names = [v for v in watched if v in ctrl_set]
             try:
-                r = session.step(req_ids, req_v, req_lv, req_s, req_ll, req_has, ended, names=ctrl)
+                r = session.step(req["ids"], req["v"], req["lv"], req["s"], req["ll"], req["has"],
+                                 ended, names=names, drop_in={
+                                     "allowed_speed_mps": req["allowed"],
+                                     "max_accel_mps2": req["accel"], "decel_mps2": req["decel"],
+                                     "emergency_decel_mps2": req["edecel"],
+                                     "min_gap_m": req["mingap"], "time_headway_s": req["tau"],
+                                     "leader_decel_mps2": req["ldecel"],
+                                     "stop_distance_m": req["stop"]})
             except ServerLost as e:
                 if on_server_loss != "sumo":
                     raise
@@ -248,13 +458,15 @@ def _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record, leade
                 continue
             ended = []
             with sumo.guard("applying accelerations"):
-                for vid, v, a in zip(ctrl, req_v, r.acceleration):
+                for vid, v, a in zip(names, req["v"], r.acceleration):
                     V.setSpeed(vid, max(0.0, v + a * dt))
         res.step_wall_s.append(time.perf_counter() - ts)
     res.wall_s = time.perf_counter() - t0
     if session is not None:
         res.server_calls, res.server_s = session.calls, session.call_s
         res.safety_limited = session.limited
+        res.out_of_domain = session.out_of_domain
+        res.server_emergency = session.emergency_braking
         res.safety = session.safety
     if not ring and res.samples:
         res.x_len = max(x for _, x, _ in res.samples)
@@ -264,25 +476,63 @@ def _run(sumo, cfg, session, vtypes, end, dt, on_server_loss, log, record, leade
 def summary(res: ScenarioResult) -> dict:
     steps = sorted(res.step_wall_s)
     med = steps[len(steps) // 2] if steps else 0.0
+    hours = max(res.steps * res.dt, 1e-9) / 3600.0
+    flows = {e: n / hours for e, n in sorted(res.edge_entries.items())}
     return {
         "config": str(res.config), "backend": res.backend,
         "model": res.model.get("name", "sumo (no server)"),
         "model_content_hash": res.model.get("content_hash"),
-        "driven_vtypes": res.driven_types, "dt_s": res.dt, "end_s": res.end,
+        "driven_vtypes": res.driven_types, "observed_vtypes": res.observed_types,
+        "dt_s": res.dt, "end_s": res.end,
         "steps": res.steps, "departed": res.departed, "arrived": res.arrived,
         "driven_vehicles": res.driven_vehicles, "max_driven_at_once": res.max_driven,
         "mean_speed_mps": res.speed_sum / res.vehicle_steps if res.vehicle_steps else 0.0,
         "driven_mean_speed_mps": (res.driven_speed_sum / res.driven_vehicle_steps
                                   if res.driven_vehicle_steps else None),
+        "free_flow_speed_mps": (res.free_speed_sum / res.free_steps if res.free_steps else None),
+        "free_flow_vehicle_steps": res.free_steps,
+        "speed_std_mps": (res.speed_std_sum / res.speed_std_steps if res.speed_std_steps else 0.0),
+        "flow_veh_per_h": flows,
+        "max_flow_veh_per_h": max(flows.values()) if flows else 0.0,
         "stops": res.stops, "collisions": len(res.collisions),
         "collision_events": res.collisions[:100], "teleports": res.teleports,
+        "observed_vehicle_steps": res.observed_steps,
+        "speed_limit_violations": res.speed_violations,
+        "max_over_allowed_mps": max(res.max_over_allowed, 0.0),
+        "red_light_violations": len(res.red_light_violations),
+        "red_light_events": res.red_light_violations[:100],
+        "min_bumper_gap_m": res.min_gap if res.min_gap != math.inf else None,
+        "max_decel_mps2": res.max_decel,
+        "emergency_brakings": res.emergency_brakings,
         "overlaps_sent_as_zero": res.overlaps,
-        "safety": res.safety, "safety_limited_vehicle_steps": res.safety_limited,
+        "safety": res.safety,
+        "safety_interventions": res.safety_limited,
+        "out_of_domain_vehicle_steps": res.out_of_domain,
         "complete": res.server_lost is None, "server_lost": res.server_lost,
         "timing": {"wall_s": res.wall_s, "step_median_ms": med * 1e3,
                    "step_mean_ms": (sum(steps) / len(steps) * 1e3) if steps else 0.0,
                    "server_calls": res.server_calls, "server_s": res.server_s},
     }
+
+
+def failures(s: dict, fail_on: list[str], min_gap: float = 0.5) -> list[str]:
+    """What in summary ``s`` breaks the ``--fail-on`` checks (empty: passed)."""
+    out = []
+    checks = {
+        "collision": (s["collisions"], "collisions"),
+        "speed-limit": (s["speed_limit_violations"], "vehicle-steps above the allowed speed"),
+        "red-light": (s["red_light_violations"], "red-light violations"),
+        "emergency-braking": (s["emergency_brakings"], "vehicle-steps braking beyond decel"),
+        "teleport": (s["teleports"], "teleports"),
+    }
+    for name in fail_on:
+        if name == "min-gap":
+            g = s["min_bumper_gap_m"]
+            if g is not None and g < min_gap:
+                out.append(f"minimum bumper gap {g:.2f} m < {min_gap} m")
+        elif checks[name][0]:
+            out.append(f"{checks[name][0]} {checks[name][1]}")
+    return out
 
 
 def write_outputs(out: Path, res: ScenarioResult) -> dict:
@@ -310,10 +560,20 @@ def write_outputs(out: Path, res: ScenarioResult) -> dict:
 
 def print_summary(s: dict) -> None:
     print(f"{Path(s['config']).name}: model {s['model']} driving {s['driven_vtypes'] or 'nothing'} "
-          f"({s['backend']})")
+          f"({s['backend']}, step {s['dt_s']:g} s)")
     print(f"  steps {s['steps']}, departed {s['departed']}, arrived {s['arrived']}, "
           f"driven {s['driven_vehicles']}")
-    print(f"  mean speed {s['mean_speed_mps']:.2f} m/s, stops {s['stops']}, collisions "
-          f"{s['collisions']}, teleports {s['teleports']}")
+    ff = s["free_flow_speed_mps"]
+    gap = s["min_bumper_gap_m"]
+    print(f"  mean speed {s['mean_speed_mps']:.2f} m/s, free-flow speed "
+          f"{'-' if ff is None else f'{ff:.2f}'} m/s, speed sd {s['speed_std_mps']:.2f} m/s, "
+          f"max flow {s['max_flow_veh_per_h']:.0f} veh/h, stops {s['stops']}")
+    print(f"  collisions {s['collisions']}, teleports {s['teleports']}, speed-limit violations "
+          f"{s['speed_limit_violations']}, red-light violations {s['red_light_violations']}, "
+          f"min bumper gap {'-' if gap is None else f'{gap:.2f}'} m, max decel "
+          f"{s['max_decel_mps2']:.2f} m/s², emergency brakings {s['emergency_brakings']}")
+    if s["driven_vehicles"]:
+        print(f"  safety interventions {s['safety_interventions']}, out of the model's domain "
+              f"{s['out_of_domain_vehicle_steps']} of {s['observed_vehicle_steps']} vehicle-steps")
     if not s["complete"]:
         print(f"  INCOMPLETE: server lost at step {s['server_lost']['step']}; SUMO drove the rest")

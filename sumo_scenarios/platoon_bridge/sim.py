@@ -17,15 +17,22 @@ BASE_FLAGS = ["--no-step-log", "true", "--no-warnings", "true", "--duration-log.
               "--collision.check-junctions", "true"]
 
 
+# Flags for a user's scenario: only what changes no behaviour (logging, schema look-ups). The
+# user's own options — collision action, teleports, warnings, step length — stand.
+NEUTRAL_FLAGS = ["--no-step-log", "true", "--duration-log.disable", "true",
+                 "--xml-validation", "never", "--xml-validation.net", "never"]
+
+
 class Sumo:
     """A running simulation. ``self.t`` is the backend module (``libsumo`` or ``traci``)."""
 
-    def __init__(self, args: list[str], use_traci: bool = False, gui: bool = False):
+    def __init__(self, args: list[str], use_traci: bool = False, gui: bool = False,
+                 base_flags: list[str] = BASE_FLAGS):
         self.use_traci = use_traci
         binary = "sumo-gui" if gui else "sumo"
         if shutil.which(binary) is None:
             raise SumoError(f"`{binary}` not found on PATH (apt-get install sumo)")
-        cmd = [binary, *BASE_FLAGS, *args]
+        cmd = [binary, *base_flags, *args]
         if use_traci:
             import traci
             import traci.exceptions as tex

@@ -270,10 +270,11 @@ impl Situation {
         }
     }
 
-    /// What a car-following model is shown: the leader, or, where a stop point is nearer, a
-    /// standing leader of [`DEFAULT_LEADER_LENGTH`] at the stop point; without either, the free
-    /// road of [`FREE_ROAD_SPACING`] at the vehicle's own speed. The flag says whether there is
-    /// an obstacle.
+    /// What a car-following model is shown: the leader at its true bumper gap as a car of
+    /// [`DEFAULT_LEADER_LENGTH`] (any leader length, trucks included, looks like the cars of the
+    /// training data at the same gap), or, where a stop point is nearer, a standing leader of
+    /// that length at the stop point; without either, the free road of [`FREE_ROAD_SPACING`]
+    /// at the vehicle's own speed. The flag says whether there is an obstacle.
     pub fn model_input(&self) -> (FollowerInput, bool) {
         let speed = self.input.speed;
         match self.nearest() {
@@ -286,7 +287,18 @@ impl Situation {
                 },
                 true,
             ),
-            Some(_) => (self.input, true),
+            // The leader at its true bumper gap, as a car of the reference length: a model
+            // fitted on cars reads front-to-front spacing, and behind a 12 m truck that spacing
+            // would be 7 m longer at the same gap (and the model would close in by as much).
+            Some(_) => (
+                FollowerInput {
+                    speed,
+                    leader_speed: self.input.leader_speed,
+                    spacing: self.input.gap() + DEFAULT_LEADER_LENGTH,
+                    leader_length: DEFAULT_LEADER_LENGTH,
+                },
+                true,
+            ),
             None => (
                 FollowerInput {
                     speed,
@@ -382,6 +394,22 @@ pub fn decide(
     };
     let v = input.speed.get();
     let decel = lim.decel.get();
+    // A leader nearer than a red light does not lift the light: the stop point binds too.
+    let stop_behind_leader = match (situation.has_leader, situation.stop_distance) {
+        (true, Some(d)) if d.get() >= situation.input.gap().get() => Some(d),
+        _ => None,
+    };
+    let fallback = match stop_behind_leader {
+        Some(d) if weight < 1.0 => {
+            let stop = Situation {
+                has_leader: false,
+                stop_distance: Some(d),
+                ..*situation
+            };
+            fallback.min(fallback_accel(&stop.model_input().0, true, lim))
+        }
+        _ => fallback,
+    };
     // What the driver chooses, within what the vehicle does by choice.
     let mut a = (weight * model + (1.0 - weight) * fallback)
         .min(lim.accel.get())
@@ -389,9 +417,22 @@ pub fn decide(
     let chosen = a;
     // The road and the vehicle type: never above the allowed speed (slowing to it at ≤ decel).
     a = a.min(((lim.allowed_speed.get() - v) / dt).max(-decel));
-    // The safe speed: the one limit allowed to brake beyond decel.
-    if let Some(o) = situation.obstacle() {
-        let cap = (safe_speed(&o, decel, lim.min_gap.get(), dt) - v) / dt;
+    // The safe speed, behind the leader and before the stop point: the one limit allowed to
+    // brake beyond decel.
+    let obstacles = [
+        situation.has_leader.then(|| Obstacle {
+            gap: situation.input.gap().get(),
+            speed: situation.input.leader_speed.get(),
+            decel: situation.leader_decel.get(),
+        }),
+        situation.stop_distance.map(|d| Obstacle {
+            gap: d.get(),
+            speed: 0.0,
+            decel: 0.0,
+        }),
+    ];
+    for o in obstacles.iter().flatten() {
+        let cap = (safe_speed(o, decel, lim.min_gap.get(), dt) - v) / dt;
         a = a.min(cap);
     }
     a = a.max(-lim.emergency_decel.get()).max(-v / dt);
@@ -565,6 +606,17 @@ mod tests {
         assert_eq!(dec.model_weight, 1.0);
         assert_eq!(dec.accel.get(), 0.3);
         assert!(!dec.limited);
+    }
+
+    /// A leader that drives on through a red light does not take the follower with it.
+    #[test]
+    fn red_light_behind_a_moving_leader_still_stops() {
+        let mut s = situation(6.0, 7.0, 4.7 + 2.0, true);
+        s.stop_distance = Some(Metres(5.0));
+        let dec = decide(0.5, &s, Some(&domain()), Seconds(0.5));
+        let v_next = 6.0 + dec.accel.get() * 0.5;
+        // Room 3 m: v' ≤ (−1 + √(1 + 48))/2 = 3.
+        assert!(v_next <= 3.0 + 1e-9, "{v_next}");
     }
 
     #[test]

@@ -521,14 +521,14 @@ impl Session {
                 }
                 let m = &mut self.model_inputs[i];
                 let v = (m.speed.get() + a * dm).max(0.0);
-                m.spacing = m.spacing + Metres((m.leader_speed.get() - v) * dm);
+                m.spacing += Metres((m.leader_speed.get() - v) * dm);
                 m.speed = MetresPerSecond(v);
             }
         }
         if substeps > 1 {
             let span = f64::from(substeps) * dm;
-            for i in 0..n {
-                self.held[i] = (self.model_inputs[i].speed.get() - start[i]) / span;
+            for ((held, m), v0) in self.held.iter_mut().zip(&self.model_inputs).zip(&start) {
+                *held = (m.speed.get() - v0) / span;
             }
         }
     }
