@@ -4,14 +4,15 @@
 #   bash scripts/demo.sh [OUT]          (default OUT = out/demo)
 #
 #   1. installs what is missing: Debian's SUMO and Python gRPC packages (scripts/install_deps.sh);
-#   2. builds the `platoon` binary (release; the first build compiles burn, 15–20 min on 2 cores);
+#   2. builds the `platoon` binary (release, without training support: about 3 min cold on 2 cores);
 #   3. generates the bridge's gRPC stubs from proto/;
 #   4. with recorded NGSIM data at hand ($PLATOON_DATA_DIR, else ../shared/data): replays every
 #      i80-lane2 evaluation platoon in SUMO with the shipped Int-LSTM served over gRPC (leader
 #      prescribed, followers from the server) and SUMO's own IDM beside it, and prints the
 #      learned-vs-IDM table; without data (recorded data cannot ship with the project): says so;
-#   5. runs the shipped ring-road scenario (22 vehicles on 230 m) with the learned model and with
-#      SUMO's IDM, and the on-ramp highway with the learned model: time-space diagrams, summaries.
+#   5. runs the shipped scenario suite (ring road at 0.1, 0.5 and 1.0 s steps, on-ramp, lane drop
+#      with trucks, urban arterial with traffic lights), each with the learned model (drop-in) and
+#      with SUMO's own model: a table of traffic measures, time-space diagrams, summaries.
 #
 # Each run of the bridge starts its own `platoon serve` on a free loopback port and stops it.
 set -euo pipefail
@@ -45,13 +46,8 @@ else
     replayed=no
 fi
 
-step 5 "shipped scenarios: ring road (learned and SUMO's IDM), on-ramp highway (learned)"
-$PY -m platoon_bridge scenario --spawn-server int-lstm --config ring --end 300 --out "$OUT/ring-int-lstm"
-$PY -m platoon_bridge scenario --sumo-only --config ring --end 300 --out "$OUT/ring-sumo-idm"
-# Behind a 12 m truck the model (trained on cars, front-to-front spacing) would leave too short a
-# bumper gap; presenting every leader as a 4.7 m car at its true gap avoids those collisions.
-$PY -m platoon_bridge scenario --spawn-server int-lstm --config onramp --end 300 \
-    --leader-length-as 4.7 --out "$OUT/onramp-int-lstm"
+step 5 "shipped scenario suite: learned (drop-in) vs SUMO's own model"
+$PY -m platoon_bridge suite --spawn-server int-lstm --out "$OUT/suite"
 
 echo
 echo "== done in $(($(date +%s) - start)) s. Open:"
@@ -59,7 +55,7 @@ if [ "$replayed" = yes ]; then
     echo "   $OUT/replay/metrics.json        learned vs SUMO-IDM MAE/MMaAE, per window"
     echo "   $OUT/replay/trajectories.svg    recorded vs generated positions of one platoon"
 fi
-echo "   $OUT/ring-int-lstm/timespace.png     stop-and-go waves on the ring, learned model"
-echo "   $OUT/ring-sumo-idm/timespace.png     the same ring under SUMO's IDM"
-echo "   $OUT/onramp-int-lstm/timespace.png   the on-ramp highway, learned model"
-echo "   and each folder's summary.json (mean speed, stops, collisions, teleports)"
+echo "   $OUT/suite/suite.md                 learned vs SUMO: speeds, flow, collisions, violations, gaps"
+echo "   $OUT/suite/ring-learned/timespace.png stop-and-go waves on the ring, learned model"
+echo "   $OUT/suite/ring-sumo/timespace.png    the same ring under SUMO's IDM"
+echo "   $OUT/suite/<scenario>-<driver>/       each run's summary.json and time-space diagram"

@@ -109,19 +109,20 @@ class Faults(unittest.TestCase):
                 self.assertEqual(len(s["server_lost"]["vehicles"]), 22)
                 self.assertEqual(s["steps"], 60)
 
-    def test_refused_session_dt(self):
-        # The ring at a 1 s step cannot be served by a model trained at 0.5 s: FAILED_PRECONDITION.
-        cfg = tmpdir("dt1") / "ring1s.sumocfg"
-        ring = SCEN / "scenarios" / "ring"
-        cfg.write_text(f"""<configuration><input>
-<net-file value="{ring.parent.parent / 'networks' / 'ring.net.xml'}"/>
-<route-files value="{ring / 'ring.rou.xml'}"/></input>
-<time><end value="10"/><step-length value="1.0"/></time></configuration>""")
+    def test_raw_session_refuses_another_dt(self):
+        # A raw session (replay: the model alone) at a 1 s step cannot be served by a model
+        # trained at 0.5 s: FAILED_PRECONDITION. A drop-in session (scenario mode) can.
+        from platoon_bridge.client import Client
+        from platoon_bridge.errors import ServerRefused
         with LocalServer(model="int-lstm", binary=binary()) as srv:
-            p = run_bridge("scenario", "--config", str(cfg), "--server", srv.address,
-                           "--out", str(tmpdir("dt1-out")))
-        self.assertEqual(p.returncode, errors.EXIT_SERVER_REFUSED, p.stderr)
-        self.assertIn("FAILED_PRECONDITION", p.stderr)
+            with Client(srv.address).connect() as c:
+                with self.assertRaises(ServerRefused) as e:
+                    c.open_session(1.0)
+                self.assertIn("FAILED_PRECONDITION", str(e.exception))
+                s = c.open_session(1.0, drop_in=True)
+                r = s.step([1], [10.0], [10.0], [30.0])
+                self.assertEqual(len(r.acceleration), 1)
+                s.close()
 
     def test_sumo_error(self):
         bad = tmpdir("badcfg") / "bad.sumocfg"

@@ -1,4 +1,6 @@
-"""Both shipped scenarios with the learned model driving every car (and with SUMO's IDM)."""
+"""Shipped scenarios with the learned model driving the marked vTypes through the server's
+drop-in layer (and with SUMO's own model): the checks a SUMO user expects of any car-following
+model — no collision, the allowed speed, red lights — on any step length."""
 
 from __future__ import annotations
 
@@ -44,14 +46,46 @@ class Scenarios(unittest.TestCase):
         self.assertEqual(s["driven_vehicles"], 0)
         self.assertEqual(s["collisions"], 0)
 
-    def test_onramp_learned(self):
-        # The Int-LSTM reads front-to-front spacing and was trained on cars: behind a 12 m truck
-        # it keeps a car's spacing, i.e. a bumper gap ~7 m too short, and (600 s, measured) rear-
-        # ends trucks 5 times. Presented as 4.7 m leaders at their true bumper gap it does not.
-        s = self.run_scenario("onramp", "--leader-length-as", "4.7")
+    def test_onramp_learned_behind_trucks_without_a_flag(self):
+        # The server shows every leader at its true bumper gap as a 4.7 m car (the Int-LSTM was
+        # trained on cars' front-to-front spacing): trucks need no flag.
+        s = self.run_scenario("onramp", "--fail-on", "collision,speed-limit,min-gap")
         self.assertGreater(s["driven_vehicles"], 500)
         self.assertEqual(s["collisions"], 0, s["collision_events"])
         self.assertEqual(s["teleports"], 0)
+        self.assertEqual(s["speed_limit_violations"], 0)
+        self.assertGreater(s["free_flow_speed_mps"], 25.0)  # not the 10–12 m/s of the raw model
+
+    def test_arterial_red_lights_and_speed_limit(self):
+        s = self.run_scenario("arterial", "--end", "300",
+                              "--fail-on", "collision,speed-limit,red-light")
+        self.assertGreater(s["driven_vehicles"], 100)
+        self.assertEqual(s["red_light_violations"], 0, s["red_light_events"])
+        self.assertLessEqual(s["free_flow_speed_mps"], 13.89 + 1e-3)
+        self.assertGreater(s["safety_interventions"], 0)  # the red lights made it stop
+
+    def test_any_step_length(self):
+        for config in ("ring_dt01", "ring_dt1"):
+            s = self.run_scenario(config, "--end", "120", "--fail-on", "collision,min-gap")
+            self.assertEqual(s["driven_vehicles"], 22)
+            self.assertAlmostEqual(s["dt_s"], 0.1 if config == "ring_dt01" else 1.0)
+
+    def test_no_driven_vehicle_is_an_error(self):
+        out = tmpdir("scenario-none-driven")
+        p = run_bridge("scenario", "--config", "lanedrop", "--vtypes", "DEFAULT_VEHTYPE", "--end", "5",
+                       "--server", self.srv.address, "--out", str(out))
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn("no vehicle was driven", p.stderr)
+        p = run_bridge("scenario", "--config", "lanedrop", "--vtypes", "DEFAULT_VEHTYPE", "--end", "5",
+                       "--allow-no-driven", "--server", self.srv.address, "--out", str(out))
+        self.assertEqual(p.returncode, 0, p.stderr)
+
+    def test_network_file_is_not_a_config(self):
+        from support import SCEN
+        p = run_bridge("scenario", "--config", str(SCEN / "networks" / "ring.net.xml"),
+                       "--server", self.srv.address, "--out", str(tmpdir("scenario-net")))
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn(".sumocfg", p.stderr)
 
     def test_onramp_traci(self):
         s = self.run_scenario("onramp", "--end", "60", "--traci")

@@ -670,6 +670,70 @@ fn same_inputs(a: &StepRequest, b: &StepRequest) -> bool {
 mod tests {
     use super::*;
 
+    fn drop_in_session(dt: f64) -> Session {
+        let mut s = session(10);
+        s.opts.dt = Seconds(dt);
+        s.opts.drop_in = true;
+        s
+    }
+
+    /// At a SUMO step of 0.1 s the model decides once per its 0.5 s (its state advances once),
+    /// and holds its answer in between; at 1.0 s it takes two model steps per simulation step.
+    #[test]
+    fn drop_in_runs_the_model_at_its_own_dt() {
+        let t = Instant::now();
+        let mut fine = drop_in_session(0.1);
+        let mut states = Vec::new();
+        for k in 0..6 {
+            fine.step(request(k, &[1]), t).unwrap();
+            states.push(fine.vehicle_state(1).unwrap());
+        }
+        assert_eq!(states[0], states[4], "no model step between decisions");
+        assert_ne!(states[4], states[5], "the next decision at t = 0.5 s");
+        // One 1.0 s step = two model steps on the same situation (leader extrapolated).
+        let mut coarse = drop_in_session(1.0);
+        coarse.step(request(0, &[1]), t).unwrap();
+        let mut half = drop_in_session(0.5);
+        half.step(request(0, &[1]), t).unwrap();
+        half.step(request(1, &[1]), t).unwrap();
+        assert_ne!(coarse.vehicle_state(1), states[0]);
+        // Not the state of two 0.5 s steps on the same inputs: the second sub-step sees the
+        // follower's own extrapolated speed and spacing.
+        assert_eq!(
+            coarse.vehicle_state(1).unwrap().len(),
+            half.vehicle_state(1).unwrap().len()
+        );
+    }
+
+    /// Drop-in answers respect the vehicle's limits and report the blend.
+    #[test]
+    fn drop_in_answers_respect_the_limits() {
+        let t = Instant::now();
+        let mut s = drop_in_session(0.5);
+        let mut r = request(0, &[1, 2]);
+        r.allowed_speed_mps = vec![10.0, 30.0];
+        r.max_accel_mps2 = vec![1.0, 1.0];
+        r.decel_mps2 = vec![2.0, 2.0];
+        r.emergency_decel_mps2 = vec![9.0, 9.0];
+        r.stop_distance_m = vec![f64::INFINITY, 3.0];
+        let resp = s.step(r, t).unwrap();
+        assert_eq!(resp.model_weight.len(), 2);
+        // Vehicle 1 at 10 m/s with a 10 m/s limit: no acceleration above 0.
+        assert!(resp.acceleration_mps2[0] <= 1e-12);
+        // Vehicle 2 at 11 m/s, 3 m before a stop line: the hardest braking it may use.
+        assert_eq!(resp.acceleration_mps2[1], -9.0);
+        assert!(resp.limited[1]);
+        assert_eq!(resp.emergency_braking, 1);
+        let mut bad = request(1, &[1]);
+        bad.decel_mps2 = vec![f64::NAN];
+        let e = s.step(bad, t).unwrap_err();
+        assert!(
+            e.message().starts_with("decel_mps2[0] = NaN"),
+            "{}",
+            e.message()
+        );
+    }
+
     fn session(max_vehicles: usize) -> Session {
         let model = platoon_lstm::LstmModel::new(
             "test",
