@@ -696,7 +696,7 @@ mod tests {
         let mut half = drop_in_session(0.5);
         half.step(request(0, &[1]), t).unwrap();
         half.step(request(1, &[1]), t).unwrap();
-        assert_ne!(coarse.vehicle_state(1), states[0]);
+        assert_ne!(coarse.vehicle_state(1).unwrap(), states[0]);
         // Not the state of two 0.5 s steps on the same inputs: the second sub-step sees the
         // follower's own extrapolated speed and spacing.
         assert_eq!(
