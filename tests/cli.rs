@@ -363,3 +363,230 @@ fn serve_starts_reports_its_address_and_stops_on_sigterm() {
     let exit = child.wait().unwrap();
     assert!(exit.success(), "serve exited with {exit} on SIGTERM");
 }
+
+/// A user's own file, scored with `eval --data`: the real 10 Hz EMD I-80 spans as written by the
+/// tidy writer, and 30 Hz (timestamps rounded to milliseconds, as published 30 Hz data often is)
+/// and 25 Hz copies made from them by linear interpolation in time. All three give the same
+/// windows; 30 Hz hits every 0.5 s sample exactly (every 15th), so it scores as the 10 Hz file;
+/// 25 Hz interpolates (0.5 s = 12.5 samples) and scores within a few centimetres.
+#[test]
+fn eval_data_scores_a_users_file_at_any_rate() {
+    use platoon_core::{Metres, MetresPerSecond, Seconds};
+    use platoon_data::span::{Span, SpanVehicle};
+    let spans =
+        platoon_data::tidy::read_spans(&data_dir().join("platoons/ngsim_i80_emd_durraniu.csv.gz"))
+            .unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let at_rate = |hz: f64, round_ms: bool| -> Vec<Span> {
+        spans
+            .iter()
+            .map(|s| {
+                let (t0, t1) = (s.t[0].get(), s.t[s.t.len() - 1].get());
+                let n = ((t1 - t0) * hz).floor() as usize + 1;
+                let times: Vec<f64> = (0..n).map(|k| t0 + k as f64 / hz).collect();
+                let interp = |xs: &[f64], t: f64| {
+                    let u = (t - t0) * 10.0;
+                    let j = (u.floor() as usize).min(xs.len() - 2);
+                    xs[j] + (xs[j + 1] - xs[j]) * (u - j as f64)
+                };
+                Span {
+                    t: times
+                        .iter()
+                        .map(|&t| {
+                            Seconds(if round_ms {
+                                (t * 1000.0).round() / 1000.0
+                            } else {
+                                t
+                            })
+                        })
+                        .collect(),
+                    vehicles: s
+                        .vehicles
+                        .iter()
+                        .map(|v| {
+                            let x: Vec<f64> = v.x.iter().map(|m| m.get()).collect();
+                            let vs: Vec<f64> = v.v.iter().map(|m| m.get()).collect();
+                            SpanVehicle {
+                                x: times.iter().map(|&t| Metres(interp(&x, t))).collect(),
+                                v: times
+                                    .iter()
+                                    .map(|&t| MetresPerSecond(interp(&vs, t)))
+                                    .collect(),
+                                a: vec![Default::default(); times.len()],
+                                ..v.clone()
+                            }
+                        })
+                        .collect(),
+                    ..s.clone()
+                }
+            })
+            .collect()
+    };
+    let write = |name: &str, spans: &[Span]| -> PathBuf {
+        let p = tmp.path().join(name);
+        platoon_data::tidy::write_spans(std::fs::File::create(&p).unwrap(), spans).unwrap();
+        p
+    };
+    let score = |file: &Path| -> serde_json::Value {
+        let out = tmp.path().join(format!(
+            "out-{}",
+            file.file_name().unwrap().to_str().unwrap()
+        ));
+        ok(&[
+            "eval",
+            "--model",
+            "idm",
+            "--data",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap()
+    };
+    let m10 = score(&write("mine10.csv", &spans));
+    let m30 = score(&write("mine30.csv", &at_rate(30.0, true)));
+    let m25 = score(&write("mine25.csv", &at_rate(25.0, false)));
+    let windows = m10["windows"].as_u64().unwrap();
+    assert!(windows > 10, "{m10}");
+    assert_eq!(m30["windows"], m10["windows"]);
+    assert_eq!(m25["windows"], m10["windows"]);
+    let mae = |m: &serde_json::Value| m["mae_m"].as_f64().unwrap();
+    assert!(
+        (mae(&m30) - mae(&m10)).abs() < 1e-3,
+        "30 Hz {} vs 10 Hz {}",
+        mae(&m30),
+        mae(&m10)
+    );
+    assert!(
+        (mae(&m25) - mae(&m10)).abs() < 0.05,
+        "25 Hz {} vs 10 Hz {}",
+        mae(&m25),
+        mae(&m10)
+    );
+
+    // Malformed: a hole in time, an uneven step, a missing column — each named precisely.
+    let mut holed = spans.clone();
+    let s = &mut holed[0];
+    let cut = 100..110;
+    let hole_at = s.t[cut.start - 1].get();
+    s.t.drain(cut.clone());
+    for v in &mut s.vehicles {
+        v.x.drain(cut.clone());
+        v.v.drain(cut.clone());
+        v.a.drain(cut.clone());
+    }
+    let holed_file = write("holed.csv", &holed);
+    let out = platoon(&[
+        "eval",
+        "--model",
+        "idm",
+        "--data",
+        holed_file.to_str().unwrap(),
+        "--out",
+        tmp.path().join("h").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("holed.csv"), "{err}");
+    assert!(
+        err.contains(&format!("span {}/{}", holed[0].source, holed[0].platoon_id)),
+        "{err}"
+    );
+    assert!(err.contains(&format!("t = {hole_at} s")), "{err}");
+    let mut jittered = spans.clone();
+    jittered[1].t[50] = Seconds(jittered[1].t[50].get() + 0.04);
+    let jit = write("jitter.csv", &jittered);
+    let out = platoon(&[
+        "eval",
+        "--model",
+        "idm",
+        "--data",
+        jit.to_str().unwrap(),
+        "--out",
+        tmp.path().join("j").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("not evenly spaced"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(&holed_file)
+        .unwrap()
+        .replacen("x_m,", "", 1);
+    let nocol = tmp.path().join("nocol.csv");
+    std::fs::write(&nocol, text).unwrap();
+    let out = platoon(&[
+        "eval",
+        "--model",
+        "idm",
+        "--data",
+        nocol.to_str().unwrap(),
+        "--out",
+        tmp.path().join("c").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("x_m") && err.contains("nocol.csv"),
+        "{err}"
+    );
+}
+
+/// `platoon calibrate` writes an IDM model folder that `eval --model` accepts like any other
+/// model, that is no worse than the paper's parameters on the fit windows it was fitted on
+/// (restart 0 starts there), and that is refused once tampered with.
+#[test]
+fn calibrate_writes_a_model_that_eval_uses() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("idm-cal");
+    let stdout = ok(&[
+        "calibrate",
+        "--restarts",
+        "1",
+        "--iterations",
+        "8",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(stdout.contains("chosen"), "{stdout}");
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("model.json")).unwrap()).unwrap();
+    assert_eq!(meta["kind"], "idm");
+    let r0 = &meta["training"]["restarts"][0];
+    let paper_fit = {
+        let sp =
+            platoon_data::split::load_split(&data_dir(), "i80-lane2", &Default::default()).unwrap();
+        platoon_core::calibrate::generation_mae(
+            &platoon_core::IdmParams::PAPER,
+            &sp.fit,
+            platoon_core::Metres(4.7),
+        )
+    };
+    assert!(
+        r0["fit_mae_m"].as_f64().unwrap() <= paper_fit + 1e-9,
+        "{r0} vs paper {paper_fit}"
+    );
+    let out = tmp.path().join("ev");
+    ok(&[
+        "eval",
+        "--model",
+        dir.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["model"], "idm-calibrated");
+    let text = std::fs::read_to_string(dir.join("model.json")).unwrap();
+    let tampered = text.replacen("\"delta\": 4.0", "\"delta\": 2.0", 1);
+    assert_ne!(text, tampered);
+    std::fs::write(dir.join("model.json"), tampered).unwrap();
+    let bad = platoon(&[
+        "eval",
+        "--model",
+        dir.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("hash"));
+}

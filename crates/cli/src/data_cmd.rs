@@ -87,10 +87,12 @@ fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {
             lanes.join(" ")
         );
     }
-    for name in split::SPLITS {
+    for spec in split::SPLITS {
+        let name = spec.name;
         let sp = split::load_split(&data.data_dir, name, &opts)?;
         println!(
-            "\nsplit {name}: evaluation = lane 2 at stride {} s; training = spans sharing no vehicle with it, stride {} s",
+            "\nsplit {name}: {}; evaluation stride {} s; training = spans sharing no vehicle with it, stride {} s",
+            spec.description,
             opts.eval_stride.get(),
             opts.train_stride.get()
         );

@@ -28,9 +28,16 @@ pub struct EvalArgs {
     /// checkpoint folder written by `platoon train`.
     #[arg(long, default_value = models::SHIPPED_MODEL)]
     pub model: String,
-    /// The named split whose evaluation windows are generated.
-    #[arg(long, default_value = "i80-lane2")]
+    /// The named split whose evaluation windows are generated (`platoon data summary` lists
+    /// them: i80-lane2, holdout-i80, holdout-astazero-human, holdout-astazero-acc).
+    #[arg(long, default_value = "i80-lane2", conflicts_with = "data_path")]
     pub split: String,
+    /// Score your own data instead of a split: a tidy platoon file (.csv or .csv.gz, the columns
+    /// of `platoon data summary`'s format) or a folder of them. Every span becomes 20 s windows
+    /// (non-overlapping); any native rate is resampled to --dt (positions at t0 + k·dt,
+    /// interpolated linearly where dt is not a whole number of samples).
+    #[arg(long = "data", id = "data_path", value_name = "PATH")]
+    pub data_path: Option<PathBuf>,
     #[command(flatten)]
     pub data: DataDir,
     #[command(flatten)]
@@ -97,21 +104,33 @@ struct PaperRow {
 pub fn run(a: EvalArgs) -> Result<()> {
     let model = models::load(&a.model)?;
     let opts = a.prep.split_options()?;
-    let spin = progress::spinner(&format!("loading split {}", a.split));
-    let split = split::load_split(&a.data.data_dir, &a.split, &opts).with_context(|| {
-        format!(
-            "loading split `{}` from {}",
-            a.split,
-            a.data.data_dir.display()
-        )
-    })?;
-    spin.finish_and_clear();
+    let split = match &a.data_path {
+        Some(path) => {
+            let spin = progress::spinner(&format!("loading {}", path.display()));
+            let sp = split::load_path(path, &opts)
+                .with_context(|| format!("loading platoons from {}", path.display()))?;
+            spin.finish_and_clear();
+            sp
+        }
+        None => {
+            let spin = progress::spinner(&format!("loading split {}", a.split));
+            let sp = split::load_split(&a.data.data_dir, &a.split, &opts).with_context(|| {
+                format!(
+                    "loading split `{}` from {}",
+                    a.split,
+                    a.data.data_dir.display()
+                )
+            })?;
+            spin.finish_and_clear();
+            sp
+        }
+    };
     let windows = &split.eval;
     if windows.is_empty() {
         bail!(
-            "split `{}` has no evaluation windows in {}",
-            a.split,
-            a.data.data_dir.display()
+            "`{}` has no evaluation windows (every span is shorter than the {} s window plus dt)",
+            split.name,
+            a.prep.window
         );
     }
     print_counts(&split.counts);
@@ -132,7 +151,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
              (mean length of the EMD-reconstructed I-80 vehicles){}",
             model.name(),
             DEFAULT_VEHICLE_LENGTH,
-            if model.name() == "idm" {
+            if model.dt().is_none() {
                 ""
             } else {
                 " — this model does not use lengths"
@@ -169,14 +188,15 @@ pub fn run(a: EvalArgs) -> Result<()> {
         .collect();
 
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let paper = PAPER_TABLE_IV.iter().find(|r| r.0 == model.name()).map(|r| PaperRow {
+    let paper_split = split.name == "i80-lane2";
+    let paper = PAPER_TABLE_IV.iter().filter(|_| paper_split).find(|r| r.0 == model.name()).map(|r| PaperRow {
         mae_m: r.1,
         mmaae_m: r.2,
         note: "Lin et al., Table IV: reconstructed NGSIM I-80 lane 2 (73 platoons), not the same data",
     });
     let file = MetricsFile {
         model: model.name(),
-        split: &a.split,
+        split: &split.name,
         windows: metrics.windows,
         mae_m: metrics.mae_m,
         mmaae_m: metrics.mmaae_m,
@@ -256,13 +276,17 @@ pub fn run(a: EvalArgs) -> Result<()> {
     );
     println!(
         "{:<14} {:>8} {:>9.2} {:>10.2}   all {} windows",
-        label, metrics.windows, metrics.mae_m, metrics.mmaae_m, a.split
+        label, metrics.windows, metrics.mae_m, metrics.mmaae_m, split.name
     );
     println!(
         "{:<14} {:>8} {:>9.2} {:>10.2}   without artefact flags",
         label, um.windows, um.mae_m, um.mmaae_m
     );
-    if let Some(r) = PAPER_TABLE_IV.iter().find(|r| r.0 == label) {
+    if let Some(r) = PAPER_TABLE_IV
+        .iter()
+        .filter(|_| paper_split)
+        .find(|r| r.0 == label)
+    {
         println!(
             "{:<14} {:>8} {:>9.1} {:>10.1}   the paper's Table IV (its data)",
             format!("{label} (paper)"),

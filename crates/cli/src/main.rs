@@ -8,6 +8,7 @@
 mod bench;
 mod bench_inference;
 mod bench_server;
+mod calibrate_cmd;
 mod data_cmd;
 mod eval;
 #[cfg(feature = "train")]
@@ -76,6 +77,11 @@ enum Command {
     /// LSTM state. gRPC health and reflection are on; Prometheus metrics on --metrics-listen.
     /// The contract: proto/platoon/v1/car_following.proto. Stops gracefully on SIGINT/SIGTERM.
     Serve(Box<serve_cmd::ServeArgs>),
+    /// Fit IDM's parameters (a, b, v0, s0, T; δ = 4) to a split's training windows by
+    /// minimising the closed-loop platoon-generation MAE (Nelder–Mead, bounds from the
+    /// literature, seeded restarts chosen on the validation windows); writes a model folder that
+    /// `--model` accepts and `platoon serve` serves.
+    Calibrate(Box<calibrate_cmd::CalibrateArgs>),
     /// Checkpoint tools: record a checkpoint's operating domain.
     #[command(subcommand)]
     Model(model_cmd::ModelCommand),
@@ -176,6 +182,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Bench(c) => bench::run(c),
         Command::Model(c) => model_cmd::run(c),
+        Command::Calibrate(a) => calibrate_cmd::run(&a),
         #[cfg(feature = "train")]
         Command::Train(a) => train_cmd::run(&a),
         #[cfg(feature = "train")]

@@ -21,16 +21,50 @@ pub fn models_dir() -> PathBuf {
     )
 }
 
-/// Builds the model named on the command line: `idm`; the name of a shipped model
-/// (`int-lstm` = `models/int-lstm`); or the path of a checkpoint folder.
-pub fn load(spec: &str) -> Result<Box<dyn CarFollowingModel>> {
+/// A model as loaded from the command line, with what a server says about it.
+pub enum Loaded {
+    /// The paper's IDM (`idm`).
+    PaperIdm,
+    /// An IDM model file (`platoon calibrate`'s output).
+    Idm(Box<platoon_lstm::idm_file::IdmFile>),
+    /// An LSTM checkpoint.
+    Lstm(Box<platoon_lstm::LstmModel>),
+}
+
+/// The one model registry: `idm` (the paper's Table III), the name of a shipped model
+/// (`int-lstm` = `models/int-lstm`, `idm-calibrated`), or the path of a model folder — an LSTM
+/// checkpoint or an IDM model file, told apart by `model.json`'s `kind`. Used by eval, serve,
+/// bench and the experiments.
+pub fn load_spec(spec: &str) -> Result<Loaded> {
     if spec == "idm" {
-        return Ok(Box::new(Idm::paper()));
+        return Ok(Loaded::PaperIdm);
     }
     let dir = resolve(spec)?;
-    let model = platoon_lstm::checkpoint::load_model(&dir)
-        .with_context(|| format!("loading model {}", dir.display()))?;
-    Ok(Box::new(model))
+    let what = || format!("loading model {}", dir.display());
+    match platoon_lstm::idm_file::kind(&dir)
+        .with_context(what)?
+        .as_str()
+    {
+        "lstm" => Ok(Loaded::Lstm(Box::new(
+            platoon_lstm::checkpoint::load_model(&dir).with_context(what)?,
+        ))),
+        platoon_lstm::idm_file::KIND_IDM => Ok(Loaded::Idm(Box::new(
+            platoon_lstm::idm_file::load(&dir).with_context(what)?,
+        ))),
+        other => bail!(
+            "{}: unknown model kind `{other}` (known: lstm, idm)",
+            dir.display()
+        ),
+    }
+}
+
+/// The model named on the command line, for offline generation (see [`load_spec`]).
+pub fn load(spec: &str) -> Result<Box<dyn CarFollowingModel>> {
+    Ok(match load_spec(spec)? {
+        Loaded::PaperIdm => Box::new(Idm::paper()),
+        Loaded::Idm(f) => Box::new(f.model()),
+        Loaded::Lstm(m) => m,
+    })
 }
 
 /// The checkpoint folder a model spec names.

@@ -87,15 +87,17 @@ impl ServeArgs {
     }
 }
 
-/// Loads a model for serving: `idm`, a shipped name, or a checkpoint folder.
+/// Loads a model for serving (the registry of [`models::load_spec`]).
 pub fn load_served(spec: &str) -> Result<ServedModel> {
-    if spec == "idm" {
-        return Ok(ServedModel::idm());
-    }
-    let dir = models::resolve(spec)?;
-    let model = platoon_lstm::checkpoint::load_model(&dir)
-        .with_context(|| format!("loading model {}", dir.display()))?;
-    Ok(ServedModel::lstm(model))
+    Ok(match models::load_spec(spec)? {
+        models::Loaded::PaperIdm => ServedModel::idm(),
+        models::Loaded::Idm(f) => ServedModel::idm_with(
+            f.model(),
+            format!("sha256:{}", f.content_hash.clone().unwrap_or_default()),
+            Some(f.training.clone()),
+        ),
+        models::Loaded::Lstm(m) => ServedModel::lstm(*m),
+    })
 }
 
 /// Waits for SIGINT or SIGTERM.

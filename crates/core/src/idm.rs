@@ -57,17 +57,31 @@ impl Default for IdmParams {
 }
 
 /// IDM as a stateless [`CarFollowingModel`].
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Idm {
     /// The parameters in use.
     pub params: IdmParams,
+    /// The name in tables and logs (`idm` for the paper's parameters).
+    pub name: String,
+}
+
+impl Default for Idm {
+    fn default() -> Self {
+        Self::paper()
+    }
 }
 
 impl Idm {
     /// IDM with the paper's parameters.
     pub fn paper() -> Self {
+        Self::with_params("idm", IdmParams::PAPER)
+    }
+
+    /// IDM with `params`, named `name` (a calibrated IDM: `idm-calibrated`).
+    pub fn with_params(name: impl Into<String>, params: IdmParams) -> Self {
         Self {
-            params: IdmParams::PAPER,
+            params,
+            name: name.into(),
         }
     }
 
@@ -88,7 +102,7 @@ impl Idm {
 
 impl CarFollowingModel for Idm {
     fn name(&self) -> &str {
-        "idm"
+        &self.name
     }
     fn dt(&self) -> Option<Seconds> {
         None

@@ -7,6 +7,7 @@
 //! - [`kinematics`]: the Euler update `v(t+1) = max(0, v + a·dt)`, `x(t+1) = x + v(t+1)·dt`;
 //! - [`model`]: [`CarFollowingModel`], the one batched step interface, and its [`FollowerInput`];
 //! - [`idm`]: [`Idm`] with the paper's Table III parameters;
+//! - [`calibrate`]: IDM's parameters fitted to recorded platoons (Nelder–Mead, seeded restarts);
 //! - [`drive`]: drop-in driving in a simulator: operating domain, free-road fallback, the
 //!   vehicle's and the road's limits, safe speed;
 //! - [`platoon`]: [`PlatoonWindow`] (a recorded platoon) and [`PlatoonTrajectory`] (a generated one);
@@ -37,6 +38,7 @@
 //! assert!(a[0].get() < 0.0); // closing in on a slower leader: brake
 //! ```
 
+pub mod calibrate;
 pub mod drive;
 pub mod generate;
 pub mod idm;

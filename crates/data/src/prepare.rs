@@ -17,8 +17,17 @@
 //! `dt` more than the window length to give a window (20.5 s for a 20 s window); spans shorter
 //! than that are counted in the split report, not silently lost.
 //!
-//! Resampling keeps every `dt / native_dt`-th sample from the span's first one (decimation: the
-//! positions are recorded, not interpolated). Optional smoothing ([`PrepareOptions::smoothing`])
+//! ## One resampling rule for any native rate
+//!
+//! The resampled positions are the positions at t₀ + k·dt (t₀ = the span's first sample), each
+//! linearly interpolated in time between the two recorded samples around it. Where dt is a whole
+//! multiple of the native interval (10 Hz to 0.5 s: every 5th sample; 30 Hz: every 15th) that is
+//! every `dt / native_dt`-th recorded sample exactly (decimation, no interpolation); where it is
+//! not (15 Hz or 25 Hz to 0.5 s is whole, 15 Hz to 0.2 s is not), it interpolates. The native
+//! interval is the mean interval of the span, so that timestamps rounded to a few decimals, as
+//! published 30 Hz data often is (0.033, 0.067, 0.1 …), are neither "uneven" nor a rate
+//! mismatch: a span is refused only for a step more than 25 % away from that interval (a missing
+//! sample, a hole in time), with the time where it happens. Optional smoothing ([`PrepareOptions::smoothing`])
 //! applies a centred moving average to the native-rate positions first; it is off by default
 //! because backward differences over 0.5 s already average five 10 Hz intervals, and the paper's
 //! own data was a reconstruction, not smoothed again.
@@ -78,18 +87,11 @@ impl PrepareOptions {
 /// Why a span cannot be prepared.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PrepareError {
-    /// dt is not a whole multiple of the span's native interval.
-    #[error("span {span}: dt {dt} s is not a whole multiple of the native interval {native} s")]
-    Rate {
-        /// `source/platoon_id`.
-        span: String,
-        /// Requested dt.
-        dt: f64,
-        /// Native interval.
-        native: f64,
-    },
     /// The span's samples are not evenly spaced.
-    #[error("span {span}: samples are not evenly spaced (gap of {gap} s at t = {at} s)")]
+    #[error(
+        "span {span}: samples are not evenly spaced: a step of {gap} s at t = {at} s where the span's \
+         interval is {native} s (a missing sample or a hole in time; split the span there)"
+    )]
     Uneven {
         /// `source/platoon_id`.
         span: String,
@@ -97,8 +99,21 @@ pub enum PrepareError {
         gap: f64,
         /// Where.
         at: f64,
+        /// The span's mean interval.
+        native: f64,
+    },
+    /// Too few samples to resample.
+    #[error("span {span}: {samples} samples; a span needs at least 2")]
+    TooShort {
+        /// `source/platoon_id`.
+        span: String,
+        /// How many it has.
+        samples: usize,
     },
 }
+
+/// A step is uneven when it differs from the span's mean interval by more than this fraction.
+pub const UNEVEN_TOLERANCE: f64 = 0.25;
 
 /// A span resampled to dt, `[vehicles][samples]`; speeds are backward differences (sample 0's
 /// speed is the recorded one and is never used as a model input, see the module doc).
@@ -114,32 +129,59 @@ pub struct Resampled {
     pub v: Vec<Vec<MetresPerSecond>>,
 }
 
-/// Resamples a span to `opts.dt`.
+/// Resamples a span to `opts.dt` (the rule of the module documentation).
 pub fn resample(span: &Span, opts: &PrepareOptions) -> Result<Resampled, PrepareError> {
     let name = format!("{}/{}", span.source, span.platoon_id);
-    let native = span.native_dt().get();
+    let n = span.t.len();
+    if n < 2 {
+        return Err(PrepareError::TooShort {
+            span: name,
+            samples: n,
+        });
+    }
+    let t0 = span.t[0].get();
+    let native = (span.t[n - 1].get() - t0) / (n - 1) as f64;
     for w in span.t.windows(2) {
         let gap = (w[1] - w[0]).get();
-        if (gap - native).abs() > 1e-3 * native.max(1e-9) + 1e-6 {
+        if gap <= 0.0 || gap.is_nan() || (gap - native).abs() > UNEVEN_TOLERANCE * native {
             return Err(PrepareError::Uneven {
                 span: name,
                 gap,
                 at: w[0].get(),
+                native,
             });
         }
     }
-    let ratio = opts.dt.get() / native;
+    let dt = opts.dt.get();
+    let ratio = dt / native;
     let step = ratio.round() as usize;
-    if step == 0 || (ratio - step as f64).abs() > 1e-6 {
-        return Err(PrepareError::Rate {
-            span: name,
-            dt: opts.dt.get(),
-            native,
-        });
-    }
+    let whole = step >= 1 && (ratio - step as f64).abs() <= 1e-3;
     let half = opts
         .smoothing
         .map_or(0, |w| ((w.get() / native) / 2.0).floor() as usize);
+    // Interpolation: for each resampled time, the recorded sample at or before it and the weight
+    // of the next one.
+    let at: Vec<(usize, f64)> = if whole {
+        Vec::new()
+    } else {
+        let t_end = span.t[n - 1].get() + 1e-9;
+        let mut out = Vec::new();
+        let mut j = 0;
+        let mut k = 0usize;
+        loop {
+            let t = t0 + k as f64 * dt;
+            if t > t_end {
+                break;
+            }
+            while j + 1 < n - 1 && span.t[j + 1].get() <= t {
+                j += 1;
+            }
+            let (a, b) = (span.t[j].get(), span.t[j + 1].get());
+            out.push((j, ((t - a) / (b - a)).clamp(0.0, 1.0)));
+            k += 1;
+        }
+        out
+    };
     let mut x = Vec::with_capacity(span.vehicles.len());
     let mut v = Vec::with_capacity(span.vehicles.len());
     for veh in &span.vehicles {
@@ -148,7 +190,13 @@ pub fn resample(span: &Span, opts: &PrepareOptions) -> Result<Resampled, Prepare
         } else {
             veh.x.clone()
         };
-        let xs: Vec<Metres> = pos.iter().copied().step_by(step).collect();
+        let xs: Vec<Metres> = if whole {
+            pos.iter().copied().step_by(step).collect()
+        } else {
+            at.iter()
+                .map(|&(j, f)| pos[j] + (pos[j + 1] - pos[j]) * f)
+                .collect()
+        };
         let mut vs = Vec::with_capacity(xs.len());
         vs.push(veh.v.first().copied().unwrap_or_default());
         vs.extend(xs.windows(2).map(|w| (w[1] - w[0]) / opts.dt));
@@ -156,7 +204,7 @@ pub fn resample(span: &Span, opts: &PrepareOptions) -> Result<Resampled, Prepare
         v.push(vs);
     }
     Ok(Resampled {
-        t0: span.t.first().copied().unwrap_or_default(),
+        t0: span.t[0],
         dt: opts.dt,
         x,
         v,
@@ -325,11 +373,44 @@ mod tests {
         assert!((w[0].v[1][0].get() - 10.0).abs() < 1e-9);
     }
 
+    /// dt not a whole number of native samples (0.3 s data to 0.5 s): positions interpolated
+    /// linearly in time; a vehicle at constant speed keeps it exactly.
     #[test]
-    fn rejects_incompatible_rate() {
-        let xs: Vec<f64> = (0..30).map(f64::from).collect();
-        let err = resample(&span(vec![xs], 0.3), &PrepareOptions::default()).unwrap_err();
-        assert!(matches!(err, PrepareError::Rate { .. }), "{err}");
+    fn interpolates_where_dt_is_not_a_whole_number_of_samples() {
+        let xs: Vec<f64> = (0..30).map(|k| 3.0 * k as f64 * 0.3).collect();
+        let r = resample(&span(vec![xs], 0.3), &PrepareOptions::default()).unwrap();
+        // 0 .. 8.7 s recorded: samples at 0, 0.5, … 8.5 s.
+        assert_eq!(r.x[0].len(), 18);
+        for (k, x) in r.x[0].iter().enumerate() {
+            assert!(
+                (x.get() - 3.0 * 0.5 * k as f64).abs() < 1e-9,
+                "sample {k}: {x}"
+            );
+        }
+        assert!(r.v[0][1..].iter().all(|v| (v.get() - 3.0).abs() < 1e-9));
+    }
+
+    /// Timestamps rounded to milliseconds at 30 Hz are even; a missing sample is not, and the
+    /// error names the time.
+    #[test]
+    fn rounded_timestamps_are_even_and_a_hole_is_not() {
+        let n = 301;
+        let mut sp = span(
+            vec![(0..n).map(|k| k as f64 / 30.0 * 10.0).collect()],
+            1.0 / 30.0,
+        );
+        for t in &mut sp.t {
+            *t = Seconds((t.get() * 1000.0).round() / 1000.0);
+        }
+        let r = resample(&sp, &PrepareOptions::default()).unwrap();
+        assert_eq!(r.x[0].len(), 21, "every 15th of 301 samples");
+        assert!(r.v[0][1..].iter().all(|v| (v.get() - 10.0).abs() < 0.01));
+        sp.t.remove(150);
+        sp.vehicles[0].x.remove(150);
+        sp.vehicles[0].v.remove(150);
+        let err = resample(&sp, &PrepareOptions::default()).unwrap_err();
+        assert!(matches!(err, PrepareError::Uneven { .. }), "{err}");
+        assert!(err.to_string().contains("t = 104.967 s"), "{err}");
     }
 
     #[test]

@@ -1,4 +1,11 @@
-//! Named train/evaluation splits of the shared data.
+//! Named train/evaluation splits of the shared data, defined as data ([`SPLITS`], a table of
+//! [`SplitSpec`]s: which files, which spans are evaluated), and any tidy file or folder scored
+//! whole ([`load_path`]).
+//!
+//! Every split follows one rule: its files' spans that the spec's [`EvalSelector`] picks are
+//! evaluation (windows at the evaluation stride); every other span of those files that shares no
+//! vehicle (within its source) with an evaluation span is training; the rest is excluded and
+//! counted. Training is divided into fit and validation as below.
 //!
 //! ## `i80-lane2` — the paper's protocol on our data
 //!
@@ -30,8 +37,97 @@ use std::path::{Path, PathBuf};
 /// One training group in this many goes to validation (see the module doc).
 pub const VALIDATION_EVERY: usize = 5;
 
-/// The splits this crate knows.
-pub const SPLITS: &[&str] = &["i80-lane2"];
+/// Which spans of a split's files are evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EvalSelector {
+    /// The spans in this lane (NGSIM numbering, 1 = leftmost).
+    Lane(u32),
+    /// The spans of sources whose name starts with this.
+    Source(&'static str),
+    /// The spans of sources whose name starts with `source` and whose followers are all driven
+    /// by `driver` (`human`) or any of whose followers is (`ACC`).
+    SourceDriver {
+        /// Source-name prefix.
+        source: &'static str,
+        /// `human` (every follower human) or `ACC` (some follower on ACC).
+        driver: &'static str,
+    },
+    /// Every span.
+    All,
+}
+
+impl EvalSelector {
+    /// Whether `span` is evaluated.
+    pub fn picks(&self, span: &Span) -> bool {
+        match *self {
+            EvalSelector::Lane(l) => span.lane == Some(l),
+            EvalSelector::Source(p) => span.source.starts_with(p),
+            EvalSelector::SourceDriver { source, driver } => {
+                span.source.starts_with(source) && {
+                    let acc = span.vehicles[1..].iter().any(|v| v.driver == "ACC");
+                    if driver == "ACC" { acc } else { !acc }
+                }
+            }
+            EvalSelector::All => true,
+        }
+    }
+}
+
+/// A named split: which tidy files it reads and which of their spans it evaluates.
+#[derive(Clone, Copy, Debug)]
+pub struct SplitSpec {
+    /// The name (`--split`).
+    pub name: &'static str,
+    /// In words, for `--help` and `platoon data summary`.
+    pub description: &'static str,
+    /// File-name prefixes of the tidy files read from `DATA_DIR/platoons/`; empty = every file.
+    pub files: &'static [&'static str],
+    /// The evaluation spans.
+    pub eval: EvalSelector,
+}
+
+/// The splits this crate knows: the paper's protocol and leave-one-source-group-out splits for
+/// the cross-data table (evaluate on one group, train on every other).
+pub const SPLITS: &[SplitSpec] = &[
+    SplitSpec {
+        name: "i80-lane2",
+        description: "NGSIM I-80 16:00 (every processing): evaluation = lane 2, training = the other lanes (the paper's protocol)",
+        files: &["ngsim_i80"],
+        eval: EvalSelector::Lane(2),
+    },
+    SplitSpec {
+        name: "holdout-i80",
+        description: "evaluation = NGSIM I-80 16:00 (every processing, every lane), training = every other source",
+        files: &[],
+        eval: EvalSelector::Source("ngsim_i80"),
+    },
+    SplitSpec {
+        name: "holdout-astazero-human",
+        description: "evaluation = the OpenACC AstaZero runs driven by humans only, training = every other span",
+        files: &[],
+        eval: EvalSelector::SourceDriver {
+            source: "openacc_astazero",
+            driver: "human",
+        },
+    },
+    SplitSpec {
+        name: "holdout-astazero-acc",
+        description: "evaluation = the OpenACC AstaZero runs with followers on commercial ACC, training = every other span",
+        files: &[],
+        eval: EvalSelector::SourceDriver {
+            source: "openacc_astazero",
+            driver: "ACC",
+        },
+    },
+];
+
+/// The spec of split `name`.
+pub fn spec(name: &str) -> Result<&'static SplitSpec, SplitError> {
+    SPLITS
+        .iter()
+        .find(|s| s.name == name)
+        .ok_or_else(|| SplitError::Unknown(name.to_string()))
+}
 
 /// Options of a split.
 #[derive(Clone, Copy, Debug)]
@@ -58,7 +154,7 @@ impl Default for SplitOptions {
 #[derive(Debug, thiserror::Error)]
 pub enum SplitError {
     /// No split of that name.
-    #[error("unknown split `{0}` (known: {known})", known = SPLITS.join(", "))]
+    #[error("unknown split `{0}` (known: {known})", known = SPLITS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "))]
     Unknown(String),
     /// The data folder holds no file the split needs.
     #[error("{}: no tidy platoon files matching `{pattern}` (set --data-dir or PLATOON_DATA_DIR)", dir.display())]
@@ -72,8 +168,21 @@ pub enum SplitError {
     #[error(transparent)]
     Data(#[from] DataError),
     /// A span could not be resampled.
-    #[error(transparent)]
-    Prepare(#[from] PrepareError),
+    #[error("{}: {source}", file.display())]
+    Prepare {
+        /// The file the span was read from.
+        file: PathBuf,
+        /// What is wrong with it.
+        source: PrepareError,
+    },
+    /// A path given to score is neither a tidy file nor a folder holding some.
+    #[error("{}: {why}", path.display())]
+    Path {
+        /// The path.
+        path: PathBuf,
+        /// Why it cannot be read.
+        why: String,
+    },
 }
 
 /// Counts of one source within a split.
@@ -146,28 +255,87 @@ pub fn tidy_files(data_dir: &Path) -> Result<Vec<PathBuf>, DataError> {
 
 /// Loads the split `name` from `data_dir`.
 pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Split, SplitError> {
-    if name != "i80-lane2" {
-        return Err(SplitError::Unknown(name.to_string()));
-    }
-    let prefix = "ngsim_i80";
+    let spec = spec(name)?;
     let files: Vec<PathBuf> = tidy_files(data_dir)?
         .into_iter()
         .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with(prefix))
+            let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            spec.files.is_empty() || spec.files.iter().any(|pre| n.starts_with(pre))
         })
         .collect();
     if files.is_empty() {
         return Err(SplitError::NoData {
             dir: data_dir.join("platoons"),
-            pattern: format!("{prefix}*.csv[.gz]"),
+            pattern: if spec.files.is_empty() {
+                "*.csv[.gz]".into()
+            } else {
+                format!("{}*.csv[.gz]", spec.files.join("*|"))
+            },
         });
     }
-    let mut by_source: BTreeMap<String, Vec<Span>> = BTreeMap::new();
-    for f in &files {
+    build(name, &files, opts, &|s: &Span| spec.eval.picks(s))
+}
+
+/// Every span of a tidy file, or of every tidy file in a folder (`PATH/*.csv[.gz]`, or
+/// `PATH/platoons/*.csv[.gz]` for a data folder), as evaluation windows: a user's own data,
+/// scored whole. The split is named after the path.
+pub fn load_path(path: &Path, opts: &SplitOptions) -> Result<Split, SplitError> {
+    let files = if path.is_dir() {
+        let inner = if path.join("platoons").is_dir() {
+            path.to_path_buf()
+        } else {
+            // tidy_files looks in DIR/platoons; a folder of tidy files is read as is.
+            let mut f: Vec<PathBuf> = std::fs::read_dir(path)
+                .map_err(|e| SplitError::Path {
+                    path: path.to_path_buf(),
+                    why: e.to_string(),
+                })?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                    (n.ends_with(".csv") || n.ends_with(".csv.gz"))
+                        && !n.starts_with("platoon_index")
+                })
+                .collect();
+            f.sort();
+            if f.is_empty() {
+                return Err(SplitError::Path {
+                    path: path.to_path_buf(),
+                    why: "no tidy platoon files (*.csv, *.csv.gz) in this folder".into(),
+                });
+            }
+            return build(&path.display().to_string(), &f, opts, &|_| true);
+        };
+        tidy_files(&inner)?
+    } else if path.is_file() {
+        vec![path.to_path_buf()]
+    } else {
+        return Err(SplitError::Path {
+            path: path.to_path_buf(),
+            why: "no such file or folder".into(),
+        });
+    };
+    if files.is_empty() {
+        return Err(SplitError::Path {
+            path: path.to_path_buf(),
+            why: "no tidy platoon files (*.csv, *.csv.gz)".into(),
+        });
+    }
+    build(&path.display().to_string(), &files, opts, &|_| true)
+}
+
+/// The split rule of the module documentation over `files`, `is_eval` picking the evaluation
+/// spans.
+fn build(
+    name: &str,
+    files: &[PathBuf],
+    opts: &SplitOptions,
+    is_eval: &dyn Fn(&Span) -> bool,
+) -> Result<Split, SplitError> {
+    let mut by_source: BTreeMap<String, Vec<(Span, usize)>> = BTreeMap::new();
+    for (fi, f) in files.iter().enumerate() {
         for s in tidy::read_spans(f)? {
-            by_source.entry(s.source.clone()).or_default().push(s);
+            by_source.entry(s.source.clone()).or_default().push((s, fi));
         }
     }
     let p = &opts.prepare;
@@ -183,10 +351,11 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
         validation: Vec::new(),
         counts: Vec::new(),
     };
-    for (source, spans) in by_source {
+    for (source, tagged) in by_source {
+        let (spans, file_of): (Vec<Span>, Vec<usize>) = tagged.into_iter().unzip();
         let eval_vehicles: HashSet<String> = spans
             .iter()
-            .filter(|s| s.lane == Some(2))
+            .filter(|s| is_eval(s))
             .flat_map(|s| s.vehicle_ids())
             .collect();
         let mut c = SourceCounts {
@@ -195,20 +364,25 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
             ..Default::default()
         };
         let mut train_vehicles = HashSet::new();
-        let held_out = validation_spans(&spans, &eval_vehicles);
+        let held_out = validation_spans(&spans, &|s| {
+            !is_eval(s) && !s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id))
+        });
         for (si, s) in spans.iter().enumerate() {
-            let is_eval = s.lane == Some(2);
-            if !is_eval && s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id)) {
+            let evaluated = is_eval(s);
+            if !evaluated && s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id)) {
                 c.excluded_spans += 1;
                 continue;
             }
-            let r = prepare::resample(s, p)?;
-            let w = prepare::windows(s, &r, p, if is_eval { eval_stride } else { train_stride });
+            let r = prepare::resample(s, p).map_err(|source| SplitError::Prepare {
+                file: files[file_of[si]].clone(),
+                source,
+            })?;
+            let w = prepare::windows(s, &r, p, if evaluated { eval_stride } else { train_stride });
             if w.is_empty() {
                 c.too_short_spans += 1;
             }
             let flagged = w.iter().filter(|w| !w.flags.is_empty()).count();
-            if is_eval {
+            if evaluated {
                 c.eval_spans += 1;
                 c.eval_windows += w.len();
                 c.eval_flagged += flagged;
@@ -237,9 +411,7 @@ pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Sp
 
 /// Which training spans of one source are validation: groups of spans linked by shared
 /// vehicles, every [`VALIDATION_EVERY`]-th group (0-based index % N == N − 1) in order of first span.
-fn validation_spans(spans: &[Span], eval_vehicles: &HashSet<String>) -> Vec<bool> {
-    let is_train =
-        |s: &Span| s.lane != Some(2) && !s.vehicles.iter().any(|v| eval_vehicles.contains(&v.id));
+fn validation_spans(spans: &[Span], is_train: &dyn Fn(&Span) -> bool) -> Vec<bool> {
     // Union-find over span indices, joined through vehicle ids.
     let mut parent: Vec<usize> = (0..spans.len()).collect();
     fn root(p: &mut [usize], mut i: usize) -> usize {
@@ -330,7 +502,10 @@ pub fn summarize(data_dir: &Path, p: &PrepareOptions) -> Result<Vec<SourceSummar
                     .lane
                     .map_or_else(|| "unknown".to_string(), |l| l.to_string());
                 *sum.lanes.entry(lane).or_default() += 1;
-                let r = prepare::resample(s, p)?;
+                let r = prepare::resample(s, p).map_err(|source| SplitError::Prepare {
+                    file: f.clone(),
+                    source,
+                })?;
                 sum.windows_disjoint += prepare::windows(s, &r, p, p.window_samples - 1).len();
                 sum.windows_stride_2s +=
                     prepare::windows(s, &r, p, p.stride_samples(Seconds(2.0))).len();

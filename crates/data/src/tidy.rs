@@ -226,6 +226,18 @@ fn check_span(span: &Span, csv: &CsvFile) -> Result<()> {
     Ok(())
 }
 
+/// A time stamp as the tidy format writes it: milliseconds at most, trailing zeros dropped but
+/// one decimal kept (`757.1`, `757.0`, `12.033` for 30 Hz data).
+fn time_text(t: f64) -> String {
+    let s = format!("{t:.3}");
+    let s = s.trim_end_matches('0');
+    if s.ends_with('.') {
+        format!("{s}0")
+    } else {
+        s.to_string()
+    }
+}
+
 /// Writes spans in the tidy format (plain CSV; gzip it yourself if you like).
 ///
 /// `gap_m` is written where both lengths are known: spacing − leader length.
@@ -242,7 +254,7 @@ pub fn write_spans<W: Write>(out: W, spans: &[Span]) -> std::io::Result<()> {
                     s.platoon_id.to_string(),
                     (p + 1).to_string(),
                     veh.id.to_string(),
-                    format!("{:.1}", s.t[k].get()),
+                    time_text(s.t[k].get()),
                     format!("{:.4}", veh.x[k].get()),
                     format!("{:.4}", veh.v[k].get()),
                     format!("{:.4}", veh.a[k].get()),

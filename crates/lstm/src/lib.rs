@@ -82,6 +82,7 @@ pub mod activation;
 pub mod bench;
 pub mod checkpoint;
 mod fast;
+pub mod idm_file;
 pub mod model;
 pub mod weights;
 

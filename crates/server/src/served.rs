@@ -54,11 +54,16 @@ fn input(name: &str, unit: &str, definition: &str) -> pb::InputDefinition {
 impl ServedModel {
     /// The built-in IDM with the paper's Table III parameters (stateless, any dt).
     pub fn idm() -> Self {
-        let model = Idm::paper();
+        Self::idm_with(Idm::paper(), "builtin:idm-paper-table-iii".into(), None)
+    }
+
+    /// An IDM with its own parameters (a calibrated IDM's model file): its content hash and
+    /// the record of how it was fitted.
+    pub fn idm_with(model: Idm, content_hash: String, training: Option<serde_json::Value>) -> Self {
         let p = model.params;
         let info = pb::ModelInfo {
-            name: "idm".into(),
-            content_hash: "builtin:idm-paper-table-iii".into(),
+            name: model.name.clone(),
+            content_hash,
             dt_s: 0.0,
             inputs: vec![
                 input("speed", "m/s", "speed_mps"),
@@ -76,7 +81,8 @@ impl ServedModel {
                     "a_mps2": p.accel.get(), "b_mps2": p.decel.get(),
                     "v0_mps": p.desired_speed.get(), "s0_m": p.min_gap.get(),
                     "T_s": p.time_headway.get(), "delta": p.delta,
-                }
+                },
+                "training": training,
             })
             .to_string(),
             default_leader_length_m: DEFAULT_LEADER_LENGTH.get(),

@@ -1,0 +1,147 @@
+//! `platoon calibrate`: IDM's parameters fitted to a split's training windows (the calibrated
+//! baseline of the car-following literature), written as a model folder like any other.
+
+use crate::models::DEFAULT_VEHICLE_LENGTH;
+use crate::{DataDir, PrepArgs};
+use anyhow::{Context, Result, ensure};
+use indicatif::{ProgressBar, ProgressStyle};
+use platoon_core::calibrate::{CalibrationConfig, IdmBounds, calibrate};
+use platoon_data::split;
+use platoon_lstm::idm_file::{self, IdmFile};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Flags of `platoon calibrate`.
+#[derive(clap::Args, Debug)]
+pub struct CalibrateArgs {
+    /// The split whose fit windows the parameters are fitted on (its validation windows choose
+    /// among the restarts; its evaluation windows are never used).
+    #[arg(long, default_value = "i80-lane2")]
+    pub split: String,
+    #[command(flatten)]
+    pub data: DataDir,
+    #[command(flatten)]
+    pub prep: PrepArgs,
+    /// Nelder–Mead restarts (the first starts at the paper's parameters, the others at seeded
+    /// random points of the bounds).
+    #[arg(long, default_value_t = 4)]
+    pub restarts: usize,
+    /// Iterations per restart.
+    #[arg(long, default_value_t = 150)]
+    pub iterations: usize,
+    /// Seed of the restarts' starting points.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The model's name in tables and on the server.
+    #[arg(long, default_value = "idm-calibrated")]
+    pub name: String,
+    /// Model folder to write (model.json).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs `platoon calibrate`.
+pub fn run(a: &CalibrateArgs) -> Result<()> {
+    ensure!(a.restarts >= 1, "--restarts must be at least 1");
+    let opts = a.prep.split_options()?;
+    let sp = split::load_split(&a.data.data_dir, &a.split, &opts).with_context(|| {
+        format!(
+            "loading split `{}` from {}",
+            a.split,
+            a.data.data_dir.display()
+        )
+    })?;
+    ensure!(!sp.fit.is_empty(), "split `{}` has no fit windows", a.split);
+    let cfg = CalibrationConfig {
+        bounds: IdmBounds::LITERATURE,
+        restarts: a.restarts,
+        iterations: a.iterations,
+        seed: a.seed,
+    };
+    println!(
+        "calibrating IDM on {} fit windows of {} (validation: {}), {} restarts × ≤ {} Nelder–Mead iterations",
+        sp.fit.len(),
+        a.split,
+        sp.validation.len(),
+        cfg.restarts,
+        cfg.iterations
+    );
+    let pb = ProgressBar::new(cfg.restarts as u64);
+    pb.set_style(
+        ProgressStyle::with_template("   restarts {pos}/{len} [{bar:25}] {msg} {elapsed}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    let t0 = std::time::Instant::now();
+    let cal = calibrate(
+        &sp.fit,
+        &sp.validation,
+        &cfg,
+        DEFAULT_VEHICLE_LENGTH,
+        &mut |i, r| {
+            pb.inc(1);
+            pb.set_message(format!(
+                "#{i}: fit MAE {:.2} m, validation MAE {:.2} m",
+                r.fit_mae_m, r.validation_mae_m
+            ));
+            tracing::debug!(
+                restart = i,
+                fit = r.fit_mae_m,
+                validation = r.validation_mae_m,
+                "restart"
+            );
+        },
+    );
+    pb.finish_and_clear();
+    println!(
+        "{:<8} {:>7} {:>7} {:>7} {:>6} {:>6} {:>10} {:>10} {:>6}",
+        "restart", "a", "b", "v0", "s0", "T", "fit MAE", "val MAE", "evals"
+    );
+    for (i, r) in cal.restarts.iter().enumerate() {
+        let p = &r.params;
+        println!(
+            "{:<8} {:>7.3} {:>7.3} {:>7.2} {:>6.2} {:>6.2} {:>10.3} {:>10.3} {:>6}{}",
+            i,
+            p.accel.get(),
+            p.decel.get(),
+            p.desired_speed.get(),
+            p.min_gap.get(),
+            p.time_headway.get(),
+            r.fit_mae_m,
+            r.validation_mae_m,
+            r.evaluations,
+            if i == cal.chosen {
+                "  ← chosen (validation)"
+            } else {
+                ""
+            }
+        );
+    }
+    let training = json!({
+        "method": "Nelder–Mead on the closed-loop position MAE of the fit windows, bounded, seeded restarts; the restart with the lowest validation MAE is kept (platoon_core::calibrate)",
+        "split": a.split,
+        "prepare": {"dt_s": a.prep.dt, "window_s": a.prep.window, "train_stride_s": a.prep.train_stride, "smooth_s": a.prep.smooth},
+        "fit_windows": sp.fit.len(),
+        "validation_windows": sp.validation.len(),
+        "config": cfg,
+        "chosen_restart": cal.chosen,
+        "restarts": cal.restarts,
+        "seconds": t0.elapsed().as_secs_f64(),
+        "command": std::env::args().collect::<Vec<_>>().join(" "),
+    });
+    let file = IdmFile {
+        name: a.name.clone(),
+        params: cal.params,
+        training,
+        content_hash: None,
+    };
+    let hash =
+        idm_file::save(&a.out, &file).with_context(|| format!("writing {}", a.out.display()))?;
+    println!(
+        "wrote {} (content hash {}); score it with `platoon eval --model {}`",
+        a.out.join("model.json").display(),
+        &hash[..16],
+        a.out.display()
+    );
+    Ok(())
+}
