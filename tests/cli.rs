@@ -330,8 +330,9 @@ fn serve_starts_reports_its_address_and_stops_on_sigterm() {
             "--metrics-listen",
             "127.0.0.1:0",
         ])
-        .env("PLATOON_LOG", "warn")
+        .env("PLATOON_LOG", "info")
         .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("start platoon serve");
     let mut line = String::new();
@@ -362,6 +363,19 @@ fn serve_starts_reports_its_address_and_stops_on_sigterm() {
     assert!(status.success());
     let exit = child.wait().unwrap();
     assert!(exit.success(), "serve exited with {exit} on SIGTERM");
+    // Its log went to a pipe: no terminal colour codes in it.
+    let mut log = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut log)
+        .unwrap();
+    assert!(log.contains("serving"), "{log}");
+    assert!(
+        !log.contains('\u{1b}'),
+        "ANSI codes in a piped log: {log:?}"
+    );
 }
 
 /// A user's own file, scored with `eval --data`: the real 10 Hz EMD I-80 spans as written by the

@@ -475,6 +475,16 @@ async fn bad_input_is_refused_precisely_and_changes_no_state() {
             "is unknown",
         ),
         (
+            // An untrusted id is cut in the status message: a 100 KB id (a server with a
+            // larger message limit than this test's 4 KiB) would otherwise give a 100 KB
+            // message, past gRPC's 8 KiB metadata limit, and the client would see
+            // RESOURCE_EXHAUSTED instead of NOT_FOUND.
+            "long unknown session id",
+            |r| r.session_id = "a\n".repeat(1_500),
+            Code::NotFound,
+            "(3000 characters) is unknown",
+        ),
+        (
             "no session",
             |r| r.session_id.clear(),
             Code::InvalidArgument,
@@ -731,7 +741,21 @@ async fn health_reflection_metrics_and_get_model_answer() {
     let hash = meta["content_hash"]
         .as_str()
         .expect("model.json has content_hash");
-    assert_eq!(info.content_hash, hash);
+    assert_eq!(
+        info.content_hash,
+        format!("sha256:{hash}"),
+        "the proto's sha256: prefix"
+    );
+    // The operating domain the checkpoint records, reported as the proto defines it.
+    let domain = info
+        .domain
+        .expect("the shipped checkpoint records its domain");
+    let names: Vec<&str> = domain.inputs.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["speed", "delta_v", "spacing"]);
+    assert_eq!(
+        domain.inputs[2].high,
+        meta["domain"]["spacing_m"]["high"].as_f64().unwrap()
+    );
 
     let id = open(&mut c, 0.5).await;
     step(&mut c, request(&id, 0, &[1, 2], 10.0)).await.unwrap();

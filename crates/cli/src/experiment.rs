@@ -34,6 +34,12 @@ pub enum ExperimentCommand {
     Table4(ExperimentArgs),
     /// Table II: Int-LSTM under the five decay schedules, mean ± sd over seeds.
     Table2(ExperimentArgs),
+    /// The cross-data table: for every source group at hand (I-80 16:00, its three processings
+    /// together; AstaZero human; AstaZero ACC) train on every other group and score on it
+    /// (leave one group out), with the Int-LSTM (mean ± sd over seeds), IDM calibrated on the
+    /// same training windows, and the paper's IDM side by side; and the paper's i80-lane2 as
+    /// its own row. `--split` is ignored (the splits are `holdout-*` and `i80-lane2`).
+    CrossData(ExperimentArgs),
 }
 
 /// Flags shared by both experiments.
@@ -68,15 +74,15 @@ pub struct ExperimentArgs {
 
 /// One trained run.
 #[derive(Clone, Debug)]
-struct Run {
-    variant: Variant,
-    schedule: Schedule,
-    seed: u64,
-    dir: PathBuf,
+pub(crate) struct Run {
+    pub(crate) variant: Variant,
+    pub(crate) schedule: Schedule,
+    pub(crate) seed: u64,
+    pub(crate) dir: PathBuf,
 }
 
 impl Run {
-    fn key(&self) -> String {
+    pub(crate) fn key(&self) -> String {
         format!("{}-{}-seed{}", self.variant, self.schedule, self.seed)
     }
 }
@@ -111,6 +117,7 @@ pub fn run(c: ExperimentCommand) -> Result<()> {
                 true,
             )
         }
+        ExperimentCommand::CrossData(a) => crate::cross_data::run(&a),
         ExperimentCommand::Table2(a) => {
             let rows: Vec<(String, Variant, Schedule)> = ALL_SCHEDULES
                 .iter()
@@ -352,7 +359,7 @@ fn paper_numbers(table: &str, r: &RunResult) -> Option<(f64, f64)> {
     }
 }
 
-fn mean_sd(v: &[f64]) -> String {
+pub(crate) fn mean_sd(v: &[f64]) -> String {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
     if v.len() < 2 {
@@ -373,12 +380,13 @@ fn reusable(run: &Run, a: &ExperimentArgs) -> bool {
         && c["seed"] == run.seed
         && c["epochs"] == a.epochs
         && c["backend"] == a.backend.name()
+        && ck.training["split"] == a.split.as_str()
         && ck.training["fit_windows"]
             .as_u64()
             .is_some_and(|n| a.max_windows.is_none_or(|m| n as usize <= m))
 }
 
-fn train_all(a: &ExperimentArgs, runs: &[Run]) -> Result<()> {
+pub(crate) fn train_all(a: &ExperimentArgs, runs: &[Run]) -> Result<()> {
     let exe = std::env::current_exe().context("locating the platoon binary")?;
     let todo: Vec<&Run> = runs.iter().filter(|r| !reusable(r, a)).collect();
     println!(

@@ -9,6 +9,8 @@ mod bench;
 mod bench_inference;
 mod bench_server;
 mod calibrate_cmd;
+#[cfg(feature = "train")]
+mod cross_data;
 mod data_cmd;
 mod eval;
 #[cfg(feature = "train")]
@@ -171,7 +173,10 @@ fn main() -> ExitCode {
     let fmt = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
-        .with_target(false);
+        .with_target(false)
+        // Colour codes only for a person at a terminal: in a log file or a collector they are
+        // noise (and an escape sequence is no part of a log line).
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()));
     if cli.log_format == "json" {
         fmt.json().init();
     } else {

@@ -100,7 +100,9 @@ impl ServedModel {
     pub fn lstm(model: LstmModel) -> Self {
         let info = pb::ModelInfo {
             name: model.name().to_string(),
-            content_hash: model.content_hash().unwrap_or("unhashed").to_string(),
+            content_hash: model
+                .content_hash()
+                .map_or_else(|| "unhashed".to_string(), |h| format!("sha256:{h}")),
             dt_s: model.trained_dt().get(),
             inputs: vec![
                 input("speed", "m/s", "speed_mps"),
