@@ -507,8 +507,9 @@ async fn bad_input_is_refused_precisely_and_changes_no_state() {
             "{what}: {:?} lacks {needle:?}",
             err.message()
         );
-        // The same refusal over a stream (it ends the stream with the status).
-        if code != Code::ResourceExhausted || what != "oversized message" {
+        // The same refusal over a stream (it ends the stream with the status), the oversized
+        // message included: RESOURCE_EXHAUSTED there too, not tonic's OUT_OF_RANGE.
+        {
             let (tx, rx) = tokio::sync::mpsc::channel(1);
             let mut inbound = c
                 .step_stream(tokio_stream::wrappers::ReceiverStream::new(rx))
@@ -715,6 +716,64 @@ async fn reflection_services(
     }
 }
 
+/// A request whose bytes are not a `StepRequest` (field 2, `step_index`, sent as a string) is
+/// INVALID_ARGUMENT on both the unary and the stream method, not INTERNAL.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn undecodable_request_is_invalid_argument() {
+    #[derive(Clone, PartialEq, prost::Message)]
+    struct Bogus {
+        #[prost(string, tag = "2")]
+        step_index: String,
+    }
+    let (s, _c) = start(test_config(), ServedModel::lstm(shipped_model())).await;
+    let channel = tonic::transport::Endpoint::from_shared(format!("http://{}", s.addr))
+        .unwrap()
+        .connect()
+        .await
+        .unwrap();
+    let mut grpc = tonic::client::Grpc::new(channel);
+    grpc.ready().await.unwrap();
+    let codec = tonic_prost::ProstCodec::<Bogus, pb::StepResponse>::default();
+    let bogus = Bogus {
+        step_index: "not a number".into(),
+    };
+    let err = grpc
+        .unary(
+            tonic::Request::new(bogus.clone()),
+            tonic::codegen::http::uri::PathAndQuery::from_static("/platoon.v1.CarFollowing/Step"),
+            codec,
+        )
+        .await
+        .unwrap_err();
+    assert_eq!(
+        err.code(),
+        Code::InvalidArgument,
+        "unary: {}",
+        err.message()
+    );
+    grpc.ready().await.unwrap();
+    let codec = tonic_prost::ProstCodec::<Bogus, pb::StepResponse>::default();
+    let resp = grpc
+        .streaming(
+            tonic::Request::new(tokio_stream::once(bogus)),
+            tonic::codegen::http::uri::PathAndQuery::from_static(
+                "/platoon.v1.CarFollowing/StepStream",
+            ),
+            codec,
+        )
+        .await;
+    let err = match resp {
+        Err(e) => e,
+        Ok(r) => r.into_inner().message().await.unwrap_err(),
+    };
+    assert_eq!(
+        err.code(),
+        Code::InvalidArgument,
+        "stream: {}",
+        err.message()
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn health_reflection_metrics_and_get_model_answer() {
     let (s, mut c) = start(test_config(), ServedModel::lstm(shipped_model())).await;
@@ -725,6 +784,36 @@ async fn health_reflection_metrics_and_get_model_answer() {
         assert!(
             services.iter().any(|n| n == want),
             "{services:?} lacks {want}"
+        );
+    }
+    // The older v1alpha reflection protocol answers the same.
+    {
+        use tonic_reflection::pb::v1alpha::ServerReflectionRequest;
+        use tonic_reflection::pb::v1alpha::server_reflection_client::ServerReflectionClient;
+        use tonic_reflection::pb::v1alpha::server_reflection_request::MessageRequest;
+        use tonic_reflection::pb::v1alpha::server_reflection_response::MessageResponse;
+        let channel = tonic::transport::Endpoint::from_shared(format!("http://{}", s.addr))
+            .unwrap()
+            .connect()
+            .await
+            .unwrap();
+        let req = ServerReflectionRequest {
+            host: String::new(),
+            message_request: Some(MessageRequest::ListServices(String::new())),
+        };
+        let mut resp = ServerReflectionClient::new(channel)
+            .server_reflection_info(tokio_stream::once(req))
+            .await
+            .expect("v1alpha reflection is served")
+            .into_inner();
+        let msg = resp.message().await.unwrap().expect("one answer");
+        let Some(MessageResponse::ListServicesResponse(l)) = msg.message_response else {
+            panic!("unexpected v1alpha answer");
+        };
+        assert!(
+            l.service
+                .iter()
+                .any(|s| s.name == "platoon.v1.CarFollowing")
         );
     }
     let info = c
@@ -891,13 +980,21 @@ async fn shutdown_answers_the_request_in_flight() {
     // An open stream does not hold the server beyond the drain deadline.
     let (mut s, mut c) = start(test_config(), ServedModel::idm()).await;
     let (tx, rx) = tokio::sync::mpsc::channel(1);
-    let _inbound = c
+    let mut inbound = c
         .step_stream(tokio_stream::wrappers::ReceiverStream::new(rx))
         .await
-        .unwrap();
+        .unwrap()
+        .into_inner();
     s.trigger();
     let report = s.wait().await.unwrap();
     assert!(!report.drained, "the open stream was cut at the deadline");
+    // … with UNAVAILABLE, the status docs/grpc.md tells clients to retry on (not a reset,
+    // which the client sees as CANCELLED).
+    let err = inbound
+        .message()
+        .await
+        .expect_err("the stream ends with a status");
+    assert_eq!(err.code(), Code::Unavailable, "{}", err.message());
     drop(tx);
 }
 

@@ -203,6 +203,18 @@ fn oversized_is_resource_exhausted(
             tonic::codegen::http::HeaderValue::from_static("8"),
         );
     }
+    // An undecodable request is the client's fault: INVALID_ARGUMENT, not INTERNAL.
+    let internal = h.get("grpc-status").is_some_and(|v| v == "13");
+    let undecodable = h
+        .get("grpc-message")
+        .and_then(|m| m.to_str().ok())
+        .is_some_and(|m| m.contains("decode") || m.contains("Decode"));
+    if internal && undecodable {
+        h.insert(
+            "grpc-status",
+            tonic::codegen::http::HeaderValue::from_static("3"),
+        );
+    }
     r
 }
 
@@ -300,12 +312,20 @@ pub async fn spawn(config: ServerConfig, model: ServedModel) -> Result<RunningSe
             .max_encoding_message_size(config.limits.max_message_bytes),
         auth.clone(),
     );
-    let reflection = tonic_reflection::server::Builder::configure()
-        .register_encoded_file_descriptor_set(pb::FILE_DESCRIPTOR_SET)
-        .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+    let reflection_builder = || {
+        tonic_reflection::server::Builder::configure()
+            .register_encoded_file_descriptor_set(pb::FILE_DESCRIPTOR_SET)
+            .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+    };
+    let reflection = reflection_builder()
         .build_v1()
         .map_err(|e| ServerError::Reflection(e.to_string()))?;
-    let reflection = InterceptedService::new(reflection, auth);
+    let reflection = InterceptedService::new(reflection, auth.clone());
+    // v1alpha too: older grpcurl releases and many clients still ask it.
+    let reflection_alpha = reflection_builder()
+        .build_v1alpha()
+        .map_err(|e| ServerError::Reflection(e.to_string()))?;
+    let reflection_alpha = InterceptedService::new(reflection_alpha, auth);
     let (health, health_service) = tonic_health::server::health_reporter();
     health
         .set_serving::<CarFollowingServer<CarFollowingService>>()
@@ -334,6 +354,7 @@ pub async fn spawn(config: ServerConfig, model: ServedModel) -> Result<RunningSe
         dt_s = info.dt_s, auth = config.token.is_some(), "serving"
     );
     let signalled_at = Arc::new(std::sync::OnceLock::<Instant>::new());
+    let stream_closer = service.clone();
     let done = tokio::spawn(async move {
         let health_on_stop = health.clone();
         let at = signalled_at.clone();
@@ -358,6 +379,7 @@ pub async fn spawn(config: ServerConfig, model: ServedModel) -> Result<RunningSe
             .http2_keepalive_interval(Some(Duration::from_secs(30)))
             .add_service(health_service)
             .add_service(reflection)
+            .add_service(reflection_alpha)
             .add_service(grpc)
             .serve_with_incoming_shutdown(incoming, signal);
         tokio::pin!(serve);
@@ -378,7 +400,10 @@ pub async fn spawn(config: ServerConfig, model: ServedModel) -> Result<RunningSe
                 ShutdownReport { drained: true, took }
             }
             at = deadline => {
-                tracing::warn!("drain deadline passed with calls still open; stopping anyway");
+                tracing::warn!("drain deadline passed with calls still open; ending open streams with UNAVAILABLE");
+                stream_closer.close_streams();
+                // Let the streams carry their status out before the connections go.
+                let _ = tokio::time::timeout(Duration::from_secs(1), &mut serve).await;
                 ShutdownReport { drained: false, took: at.elapsed() }
             }
         };

@@ -37,6 +37,9 @@ pub struct Shared {
     metrics: Arc<Metrics>,
     sessions: Mutex<HashMap<String, SessionRef>>,
     tombstones: Mutex<(HashMap<String, &'static str>, VecDeque<String>)>,
+    /// Set at the drain deadline: open streams end with UNAVAILABLE (which docs/grpc.md tells
+    /// clients to retry on) instead of being reset.
+    closing: tokio::sync::watch::Sender<bool>,
 }
 
 /// The tonic service; cheap to clone.
@@ -55,6 +58,7 @@ impl CarFollowingService {
                 metrics,
                 sessions: Mutex::new(HashMap::new()),
                 tombstones: Mutex::new((HashMap::new(), VecDeque::new())),
+                closing: tokio::sync::watch::Sender::new(false),
             }),
         }
     }
@@ -131,6 +135,11 @@ impl CarFollowingService {
     }
 
     /// Counts the outcome of a call.
+    /// Ends every open `StepStream` with UNAVAILABLE (the drain deadline has passed).
+    pub fn close_streams(&self) {
+        self.shared.closing.send_replace(true);
+    }
+
     fn outcome<T>(&self, r: Result<T, Status>) -> Result<T, Status> {
         if let Err(e) = &r {
             self.shared.metrics.reject(e.code());
@@ -345,11 +354,25 @@ impl CarFollowing for CarFollowingService {
     ) -> Result<Response<StepStream>, Status> {
         let mut inbound = req.into_inner();
         let svc = self.clone();
+        let mut closing = self.shared.closing.subscribe();
         let out = async_stream(move |tx| async move {
-            while let Some(msg) = inbound.next().await {
+            loop {
+                let msg = tokio::select! {
+                    m = inbound.next() => m,
+                    _ = async { closing.wait_for(|c| *c).await.map(|_| ()) } => {
+                        let _ = tx
+                            .send(Err(Status::unavailable(
+                                "the server is shutting down (drain deadline passed): reconnect \
+                                 to a server and retry the step with the same step_index",
+                            )))
+                            .await;
+                        break;
+                    }
+                };
+                let Some(msg) = msg else { break };
                 let res = match msg {
                     Ok(r) => svc.step_one(r, Method::StepStream).await,
-                    Err(e) => Err(e),
+                    Err(e) => Err(svc.outcome::<()>(Err(inbound_status(e))).unwrap_err()),
                 };
                 let stop = res.is_err();
                 if tx.send(res).await.is_err() || stop {
@@ -367,6 +390,23 @@ impl CarFollowing for CarFollowingService {
         self.shared.metrics.request(Method::CloseSession);
         self.outcome(self.close(req.into_inner()))
             .map(Response::new)
+    }
+}
+
+/// The status for a message a stream could not read, as the unary path answers the same fault:
+/// tonic reports an oversized message as OUT_OF_RANGE (unary: RESOURCE_EXHAUSTED, see
+/// `server::oversized_is_resource_exhausted`) and an undecodable one as INTERNAL, though the
+/// fault is the client's (INVALID_ARGUMENT).
+fn inbound_status(e: Status) -> Status {
+    let m = e.message();
+    match e.code() {
+        tonic::Code::OutOfRange if m.contains("too large") => Status::resource_exhausted(format!(
+            "{m} (the server's --max-message-bytes; split the step or raise the limit)"
+        )),
+        tonic::Code::Internal if m.contains("decode") || m.contains("Decode") => {
+            Status::invalid_argument(format!("the message is not a valid StepRequest: {m}"))
+        }
+        _ => e,
     }
 }
 
