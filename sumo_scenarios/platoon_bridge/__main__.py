@@ -197,13 +197,16 @@ def cmd_regress(a) -> int:
 def cmd_bench(a) -> int:
     from . import bench
     sizes = [int(x) for x in a.vehicles.split(",")]
-    rows = bench.run(sizes, a.steps, lambda: _session(a, "platoon_bridge bench", 0.5),
+    rows = bench.run(sizes, a.steps,
+                     lambda: _session(a, "platoon_bridge bench", 0.5, drop_in=True),
                      use_traci=a.traci)
-    print(f"{'vehicles':>8} {'SUMO IDM ms/step':>17} {'server-driven ms/step':>22} {'ratio':>6} "
-          f"{'of which gRPC ms':>17}   (medians, {rows[0]['backend']})")
+    print(f"{'vehicles':>8} {'SUMO alone':>11} {'co-sim':>8} {'ratio':>6}   of the co-sim step: "
+          f"{'SUMO step':>9} {'reading':>8} {'gRPC':>7} {'applying':>8}   "
+          f"(ms per step, medians, {rows[0]['backend']})")
     for r in rows:
-        print(f"{r['vehicles']:>8} {r['sumo_idm_step_ms']:>17.3f} {r['driven_step_ms']:>22.3f} "
-              f"{r['ratio']:>6.2f} {r['server_call_ms']:>17.3f}")
+        print(f"{r['vehicles']:>8} {r['sumo_alone_step_ms']:>11.3f} {r['driven_step_ms']:>8.3f} "
+              f"{r['ratio']:>5.2f}×   {'':>19}{r['sumo_step_ms']:>9.3f} {r['read_ms']:>8.3f} "
+              f"{r['grpc_ms']:>7.3f} {r['apply_ms']:>8.3f}")
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         from .output import write_atomically
@@ -281,7 +284,7 @@ def main(argv=None) -> int:
     b = sub.add_parser("bench", help="per-step wall time with N server-driven vehicles vs "
                                      "SUMO's own IDM, in one run")
     _server_args(b)
-    b.add_argument("--vehicles", default="100,1000")
+    b.add_argument("--vehicles", default="100,1000,5000")
     b.add_argument("--steps", type=int, default=200)
     b.add_argument("--out", type=Path)
     b.set_defaults(func=cmd_bench)

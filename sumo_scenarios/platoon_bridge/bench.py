@@ -1,5 +1,7 @@
-"""``bench``: per-step wall time of ``scenario`` with N server-driven vehicles against the same
-scenario under SUMO's built-in IDM, measured in one run (the ratio is what to compare).
+"""``bench``: per-step wall time of ``scenario`` with N server-driven (drop-in) vehicles against
+the same scenario run by SUMO alone (its own IDM, ``simulationStep`` and nothing else — what a
+user compares with), measured in one run, with the breakdown of the co-simulated step: SUMO's
+step, reading SUMO, the gRPC call, applying the speeds (the ratio is what to compare).
 
 The scenario: N cars (the paper's IDM as vType) spread over the 6 lanes of a straight 12 km road,
 all inserted at t = 0 at 20 m/s with 30 m spacing; ``--steps`` steps of 0.5 s after ``--warmup``.
@@ -11,7 +13,10 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+import time
+
 from . import scenario
+from .sim import NEUTRAL_FLAGS, Sumo
 
 LANES = 6
 
@@ -40,21 +45,42 @@ def build(tmp: Path, n: int, steps: int) -> Path:
     return tmp / "b.sumocfg"
 
 
+def sumo_alone(cfg: Path, steps: int, use_traci: bool) -> list[float]:
+    """Per-step wall time of SUMO running ``cfg`` by itself: ``simulationStep`` only."""
+    sumo = Sumo(["-c", str(cfg)], use_traci=use_traci, base_flags=NEUTRAL_FLAGS)
+    out = []
+    try:
+        for _ in range(steps):
+            t0 = time.perf_counter()
+            sumo.step()
+            out.append(time.perf_counter() - t0)
+    finally:
+        sumo.close()
+    return out
+
+
+def _median(x: list[float]) -> float:
+    x = sorted(x)
+    return x[len(x) // 2] if x else 0.0
+
+
 def run(sizes: list[int], steps: int, session_factory, use_traci: bool = False, warmup: int = 10):
     rows = []
     for n in sizes:
         with tempfile.TemporaryDirectory(prefix="platoon-bench.") as tmp:
             cfg = build(Path(tmp), n, steps + warmup)
             end = (steps + warmup) * 0.5
-            base = scenario.run(cfg, None, ["car"], end, use_traci=use_traci, record=False)
+            alone = sumo_alone(cfg, steps + warmup, use_traci)[warmup:]
             with session_factory() as s:
                 drv = scenario.run(cfg, s, ["car"], end, use_traci=use_traci, record=False)
-        b = sorted(base.step_wall_s[warmup:])
-        d = sorted(drv.step_wall_s[warmup:])
-        med_b, med_d = b[len(b) // 2], d[len(d) // 2]
-        server_ms = drv.server_s / max(1, drv.server_calls) * 1e3
-        rows.append({"vehicles": n, "steps": len(d), "sumo_idm_step_ms": med_b * 1e3,
-                     "driven_step_ms": med_d * 1e3, "ratio": med_d / med_b if med_b else None,
-                     "server_call_ms": server_ms, "collisions": len(drv.collisions),
-                     "backend": drv.backend})
+        d = drv.step_wall_s[warmup:]
+        phases = drv.phase_s[warmup:]
+        med_a, med_d = _median(alone), _median(d)
+        rows.append({"vehicles": n, "steps": len(d), "sumo_alone_step_ms": med_a * 1e3,
+                     "driven_step_ms": med_d * 1e3, "ratio": med_d / med_a if med_a else None,
+                     "sumo_step_ms": _median([p[0] for p in phases]) * 1e3,
+                     "read_ms": _median([p[1] for p in phases]) * 1e3,
+                     "grpc_ms": _median([p[2] for p in phases]) * 1e3,
+                     "apply_ms": _median([p[3] for p in phases]) * 1e3,
+                     "collisions": len(drv.collisions), "backend": drv.backend})
     return rows

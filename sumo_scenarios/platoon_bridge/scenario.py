@@ -112,6 +112,8 @@ class ScenarioResult:
     steps: int = 0
     wall_s: float = 0.0
     step_wall_s: list[float] = field(default_factory=list)
+    # Per step: SUMO's simulationStep, reading SUMO, the gRPC call, applying the speeds (s).
+    phase_s: list[tuple[float, float, float, float]] = field(default_factory=list)
     server_calls: int = 0
     server_s: float = 0.0
     server_lost: dict | None = None
@@ -177,7 +179,7 @@ def _can_stop(v: float, dist: float, decel: float, min_gap: float, dt: float) ->
 
 
 def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lane_len: float,
-                   committed: set, dt: float) -> tuple[float, tuple | None]:
+                   committed: set, dt: float, has_tls: bool = True) -> tuple[float, tuple | None]:
     """The nearest point ahead the vehicle must stop before (inf if none), and the next traffic
     light as (tls id, link index, distance, state) for the red-light check.
 
@@ -187,7 +189,7 @@ def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lan
     at its emergency decel (SUMO's "brake hard to avoid passing a red light")."""
     _, decel, edecel, mingap, _, _ = lim
     stop = math.inf
-    tls = V.getNextTLS(vid)
+    tls = V.getNextTLS(vid) if has_tls else ()
     nxt = tuple(tls[0]) if tls else None
     if nxt is not None and nxt[2] < LOOKAHEAD:
         dist, state = nxt[2], nxt[3]
@@ -243,6 +245,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     lane_len: dict[str, float] = {}
     committed: set[tuple] = set()
     TL = sumo.t.trafficlight
+    E = sumo.t.edge
+    with sumo.guard("network"):
+        has_tls = TL.getIDCount() > 0
+        edges = [e for e in E.getIDList() if not e.startswith(":")]
+    # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
+    # call per vehicle and step; take the cheaper one for this network.
+    per_edge = len(edges) <= 200
+    on_edge: dict[str, set] = {e: set() for e in edges}
     seen_collisions: set[tuple[str, str]] = set()
     sumo_driven = session is None
     t0 = time.perf_counter()
@@ -263,7 +273,10 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         with sumo.guard("simulation"):
             if S.getMinExpectedNumber() <= 0 or S.getTime() >= end - 1e-9:
                 break
+        t_step = time.perf_counter()
         sumo.step()
+        t_read = time.perf_counter()
+        t_call = t_apply = t_done = None
         res.steps += 1
         with sumo.guard("reading the simulation"):
             now = S.getTime()
@@ -317,6 +330,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     if c.collider in watched_set or c.victim in watched_set:
                         log(f"collision at t={now:g} s: {c.collider} into {c.victim} on {c.lane} "
                             f"({c.type})")
+            if per_edge:
+                for e in edges:
+                    now_on = set(E.getLastStepVehicleIDs(e))
+                    entered = len(now_on - on_edge[e])
+                    if entered:
+                        res.edge_entries[e] = res.edge_entries.get(e, 0) + entered
+                    on_edge[e] = now_on
             ids = V.getIDList()
             speeds = {}
             for vid in ids:
@@ -328,10 +348,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 elif v < STOP_BELOW and moved.get(vid):
                     moved[vid] = False
                     res.stops += 1
-                road = V.getRoadID(vid)
-                if road and road[0] != ":" and edge_of.get(vid) != road:
-                    edge_of[vid] = road
-                    res.edge_entries[road] = res.edge_entries.get(road, 0) + 1
+                if not per_edge:
+                    road = V.getRoadID(vid)
+                    if road and road[0] != ":" and edge_of.get(vid) != road:
+                        edge_of[vid] = road
+                        res.edge_entries[road] = res.edge_entries.get(road, 0) + 1
                 if record:
                     if ring:
                         x = (start_x.get(vid, 0.0) + V.getDistance(vid)) % C
@@ -355,7 +376,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 lead = V.getLeader(vid, LOOKAHEAD)
                 lane, pos = V.getLaneID(vid), V.getLanePosition(vid)
                 stop, tls = _stop_distance(V, vid, v, lim, lane, pos, lane_length(lane),
-                                           committed, dt)
+                                           committed, dt, has_tls)
                 res.observed_steps += 1
                 over = v - allowed
                 if over > SPEED_TOLERANCE:
@@ -432,6 +453,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 res.driven_vehicle_steps += 1
                 res.driven_speed_sum += v
             res.max_driven = max(res.max_driven, len(req["ids"]))
+        t_call = time.perf_counter()
         if drive and req["ids"]:
             names = [v for v in watched if v in ctrl_set]
             try:
@@ -457,10 +479,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 ctrl, ctrl_set = [], set()
                 continue
             ended = []
+            t_apply = time.perf_counter()
             with sumo.guard("applying accelerations"):
                 for vid, v, a in zip(names, req["v"], r.acceleration):
                     V.setSpeed(vid, max(0.0, v + a * dt))
-        res.step_wall_s.append(time.perf_counter() - ts)
+        t_done = time.perf_counter()
+        t_apply = t_apply or t_done
+        res.phase_s.append((t_read - t_step, t_call - t_read, t_apply - t_call, t_done - t_apply))
+        res.step_wall_s.append(t_done - ts)
     res.wall_s = time.perf_counter() - t0
     if session is not None:
         res.server_calls, res.server_s = session.calls, session.call_s
