@@ -52,6 +52,13 @@ pub enum EvalSelector {
         /// `human` (every follower human) or `ACC` (some follower on ACC).
         driver: &'static str,
     },
+    /// The spans in `lane` of sources whose name starts with `source`.
+    SourceLane {
+        /// Source-name prefix.
+        source: &'static str,
+        /// NGSIM lane (1 = leftmost).
+        lane: u32,
+    },
     /// Every span.
     All,
 }
@@ -67,6 +74,9 @@ impl EvalSelector {
                     let acc = span.vehicles[1..].iter().any(|v| v.driver == "ACC");
                     if driver == "ACC" { acc } else { !acc }
                 }
+            }
+            EvalSelector::SourceLane { source, lane } => {
+                span.source.starts_with(source) && span.lane == Some(lane)
             }
             EvalSelector::All => true,
         }
@@ -94,6 +104,15 @@ pub const SPLITS: &[SplitSpec] = &[
         description: "NGSIM I-80 16:00 (every processing): evaluation = lane 2, training = the other lanes (the paper's protocol)",
         files: &["ngsim_i80"],
         eval: EvalSelector::Lane(2),
+    },
+    SplitSpec {
+        name: "i80-lane2-all",
+        description: "evaluation = NGSIM I-80 16:00 lane 2 (the windows of i80-lane2), training = the other I-80 lanes and every OpenACC AstaZero run (human and ACC)",
+        files: &[],
+        eval: EvalSelector::SourceLane {
+            source: "ngsim_i80",
+            lane: 2,
+        },
     },
     SplitSpec {
         name: "holdout-i80",
