@@ -237,6 +237,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     watched_set: set[str] = set()
     ended: list[int] = []
     type_of: dict[str, str] = {}
+    lim_of: dict[str, tuple] = {}  # vehicle → its vType's (accel, decel, edecel, minGap, tau, length)
     moved: dict[str, bool] = {}
     start_x: dict[str, float] = {}
     last_speed: dict[str, float] = {}
@@ -284,6 +285,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 res.departed += 1
                 moved[vid] = False
                 tid = type_of[vid] = V.getTypeID(vid)
+                lim_of[vid] = vtype_params.get(tid)
                 if ring:
                     lane = V.getLaneID(vid)
                     start_x[vid] = V.getLanePosition(vid) + (0.0 if lane.startswith("south") else C / 2)
@@ -307,6 +309,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     watched.append(vid)
                     watched_set.add(vid)
             for vid in gone:
+                lim_of.pop(vid, None)
                 last_speed.pop(vid, None)
                 last_tls.pop(vid, None)
                 edge_of.pop(vid, None)
@@ -366,15 +369,17 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 res.speed_std_steps += 1
             # The observed vehicles: what the server needs (if driven) and what is measured.
             drive = ctrl and not sumo_driven
-            req = {k: [] for k in ("ids", "v", "lv", "s", "ll", "has", "allowed", "accel",
-                                   "decel", "edecel", "mingap", "tau", "ldecel", "stop")}
+            rows: list[tuple] = []   # one per driven vehicle, the request's columns
+            names: list[str] = []
+            get_allowed, get_leader = V.getAllowedSpeed, V.getLeader
+            get_lane, get_pos = V.getLaneID, V.getLanePosition
             for vid in watched:
                 v = speeds[vid] if vid in speeds else V.getSpeed(vid)
-                lim = vtype_params.get(type_of[vid])
+                lim = lim_of.get(vid) or vtype_params.get(type_of[vid])
                 accel, decel, edecel, mingap, tau, _ = lim
-                allowed = V.getAllowedSpeed(vid)
-                lead = V.getLeader(vid, LOOKAHEAD)
-                lane, pos = V.getLaneID(vid), V.getLanePosition(vid)
+                allowed = get_allowed(vid)
+                lead = get_leader(vid, LOOKAHEAD)
+                lane, pos = get_lane(vid), get_pos(vid)
                 stop, tls = _stop_distance(V, vid, v, lim, lane, pos, lane_length(lane),
                                            committed, dt, has_tls)
                 res.observed_steps += 1
@@ -384,11 +389,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
                         log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "
                             f"{allowed:.2f} m/s on {lane}")
-                res.max_over_allowed = max(res.max_over_allowed, over)
+                    res.max_over_allowed = max(res.max_over_allowed, over)
                 prev_v = last_speed.get(vid)
-                if prev_v is not None:
+                if prev_v is not None and prev_v > v:
                     d = (prev_v - v) / dt
-                    res.max_decel = max(res.max_decel, d)
+                    if d > res.max_decel:
+                        res.max_decel = d
                     if d > decel + 1e-6:
                         res.emergency_brakings += 1
                 last_speed[vid] = v
@@ -408,8 +414,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     committed.discard((vid, prev_tls[0], prev_tls[1]))
                 if tls is not None:
                     last_tls[vid] = tls
-                else:
-                    last_tls.pop(vid, None)
+                elif prev_tls is not None:
+                    del last_tls[vid]
                 has = bool(lead and lead[0])
                 if has:
                     lid, gap = lead
@@ -421,11 +427,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     res.free_speed_sum += v
                 if not drive or vid not in ctrl_set:
                     continue
-                req["ids"].append(idmap.get(vid))
-                req["v"].append(v)
                 if has:
-                    ltype = type_of.get(lid) or V.getTypeID(lid)
-                    _, ldecel, _, _, _, ll = vtype_params.get(ltype)
+                    llim = lim_of.get(lid) or vtype_params.get(type_of.get(lid) or V.getTypeID(lid))
+                    ldecel, ll = llim[1], llim[5]
                     if leader_length_as is not None:
                         ll = leader_length_as
                     sp = gap + mingap + ll
@@ -433,29 +437,20 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         res.overlaps += 1
                         sp = 0.0
                     ls = speeds.get(lid)
-                    req["lv"].append(ls if ls is not None else V.getSpeed(lid))
-                    req["s"].append(sp)
-                    req["ll"].append(ll)
-                    req["ldecel"].append(ldecel)
+                    lv = ls if ls is not None else V.getSpeed(lid)
                 else:
-                    req["lv"].append(v)
-                    req["s"].append(0.0)
-                    req["ll"].append(4.7)
-                    req["ldecel"].append(decel)
-                req["has"].append(has)
-                req["allowed"].append(max(allowed, 1e-3))
-                req["accel"].append(accel)
-                req["decel"].append(decel)
-                req["edecel"].append(edecel)
-                req["mingap"].append(mingap)
-                req["tau"].append(tau)
-                req["stop"].append(stop)
-                res.driven_vehicle_steps += 1
+                    lv, sp, ll, ldecel = v, 0.0, 4.7, decel
+                rows.append((idmap.get(vid), v, lv, sp, ll, has, max(allowed, 1e-3), accel, decel,
+                             edecel, mingap, tau, ldecel, stop))
+                names.append(vid)
                 res.driven_speed_sum += v
-            res.max_driven = max(res.max_driven, len(req["ids"]))
+            res.driven_vehicle_steps += len(rows)
+            res.max_driven = max(res.max_driven, len(rows))
+            cols = [list(c) for c in zip(*rows)] if rows else [[] for _ in range(14)]
+            req = dict(zip(("ids", "v", "lv", "s", "ll", "has", "allowed", "accel", "decel",
+                            "edecel", "mingap", "tau", "ldecel", "stop"), cols))
         t_call = time.perf_counter()
         if drive and req["ids"]:
-            names = [v for v in watched if v in ctrl_set]
             try:
                 r = session.step(req["ids"], req["v"], req["lv"], req["s"], req["ll"], req["has"],
                                  ended, names=names, drop_in={
