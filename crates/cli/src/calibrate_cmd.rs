@@ -6,7 +6,6 @@ use crate::{DataDir, PrepArgs};
 use anyhow::{Context, Result, ensure};
 use indicatif::{ProgressBar, ProgressStyle};
 use platoon_core::calibrate::{CalibrationConfig, IdmBounds, calibrate};
-use platoon_data::split;
 use platoon_lstm::idm_file::{self, IdmFile};
 use serde_json::json;
 use std::path::PathBuf;
@@ -44,13 +43,7 @@ pub struct CalibrateArgs {
 pub fn run(a: &CalibrateArgs) -> Result<()> {
     ensure!(a.restarts >= 1, "--restarts must be at least 1");
     let opts = a.prep.split_options()?;
-    let sp = split::load_split(&a.data.data_dir, &a.split, &opts).with_context(|| {
-        format!(
-            "loading split `{}` from {}",
-            a.split,
-            a.data.data_dir.display()
-        )
-    })?;
+    let sp = a.data.load_split(&a.split, &opts)?;
     ensure!(!sp.fit.is_empty(), "split `{}` has no fit windows", a.split);
     let cfg = CalibrationConfig {
         bounds: IdmBounds::LITERATURE,

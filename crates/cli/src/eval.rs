@@ -114,13 +114,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         }
         None => {
             let spin = progress::spinner(&format!("loading split {}", a.split));
-            let sp = split::load_split(&a.data.data_dir, &a.split, &opts).with_context(|| {
-                format!(
-                    "loading split `{}` from {}",
-                    a.split,
-                    a.data.data_dir.display()
-                )
-            })?;
+            let sp = a.data.load_split(&a.split, &opts)?;
             spin.finish_and_clear();
             sp
         }

@@ -118,6 +118,19 @@ pub struct DataDir {
     pub data_dir: PathBuf,
 }
 
+impl DataDir {
+    /// Loads split `name` from this folder, the error naming both.
+    pub fn load_split(
+        &self,
+        name: &str,
+        opts: &platoon_data::split::SplitOptions,
+    ) -> anyhow::Result<platoon_data::split::Split> {
+        use anyhow::Context;
+        platoon_data::split::load_split(&self.data_dir, name, opts)
+            .with_context(|| format!("loading split `{name}` from {}", self.data_dir.display()))
+    }
+}
+
 /// How recorded spans become windows (shared by every command that reads a split).
 #[derive(clap::Args, Debug, Clone)]
 pub struct PrepArgs {

@@ -60,13 +60,7 @@ pub struct TrainArgs {
 /// Runs `platoon train`.
 pub fn run(a: &TrainArgs) -> Result<()> {
     let opts = a.prep.split_options()?;
-    let sp = split::load_split(&a.data.data_dir, &a.split, &opts).with_context(|| {
-        format!(
-            "loading split `{}` from {}",
-            a.split,
-            a.data.data_dir.display()
-        )
-    })?;
+    let sp = a.data.load_split(&a.split, &opts)?;
     let (mut fit, mut val) = (sp.fit.clone(), sp.validation.clone());
     if let Some(n) = a.max_windows {
         ensure!(n > 0, "--max-windows must be positive");

@@ -184,36 +184,31 @@ fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
     a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
-/// tonic refuses a request larger than the decoding limit with OUT_OF_RANGE; gRPC's own servers
-/// (and this contract) say RESOURCE_EXHAUSTED. Unary refusals are trailers-only responses, so the
-/// status is in the headers and can be corrected here. (Inside an open stream the status travels
-/// in the trailers and stays OUT_OF_RANGE.)
-fn oversized_is_resource_exhausted(
+/// tonic refuses a request larger than the decoding limit with OUT_OF_RANGE and an undecodable
+/// one with INTERNAL; gRPC's own servers (and this contract) say RESOURCE_EXHAUSTED and
+/// INVALID_ARGUMENT. Unary refusals are trailers-only responses, so the status is in the headers
+/// and can be corrected here; inside an open stream the service maps the same faults itself
+/// (`service::inbound_status`).
+fn refusals_with_grpc_codes(
     mut r: tonic::codegen::http::Response<tonic::body::Body>,
 ) -> tonic::codegen::http::Response<tonic::body::Body> {
     let h = r.headers_mut();
-    let out_of_range = h.get("grpc-status").is_some_and(|v| v == "11");
-    let too_large = h
-        .get("grpc-message")
-        .and_then(|m| m.to_str().ok())
-        .is_some_and(|m| m.contains("too%20large") || m.contains("too large"));
-    if out_of_range && too_large {
-        h.insert(
-            "grpc-status",
-            tonic::codegen::http::HeaderValue::from_static("8"),
-        );
-    }
-    // An undecodable request is the client's fault: INVALID_ARGUMENT, not INTERNAL.
-    let internal = h.get("grpc-status").is_some_and(|v| v == "13");
-    let undecodable = h
-        .get("grpc-message")
-        .and_then(|m| m.to_str().ok())
-        .is_some_and(|m| m.contains("decode") || m.contains("Decode"));
-    if internal && undecodable {
-        h.insert(
-            "grpc-status",
-            tonic::codegen::http::HeaderValue::from_static("3"),
-        );
+    // tonic reports an oversized request as OUT_OF_RANGE: RESOURCE_EXHAUSTED is gRPC's code for
+    // a limit; an undecodable request is the client's fault: INVALID_ARGUMENT, not INTERNAL.
+    for (from, needles, to) in [
+        ("11", &["too%20large", "too large"][..], "8"),
+        ("13", &["decode", "Decode"][..], "3"),
+    ] {
+        let hit = h.get("grpc-status").is_some_and(|v| v == from)
+            && h.get("grpc-message")
+                .and_then(|m| m.to_str().ok())
+                .is_some_and(|m| needles.iter().any(|n| m.contains(n)));
+        if hit {
+            h.insert(
+                "grpc-status",
+                tonic::codegen::http::HeaderValue::from_static(to),
+            );
+        }
     }
     r
 }
@@ -372,9 +367,7 @@ pub async fn spawn(config: ServerConfig, model: ServedModel) -> Result<RunningSe
                 .await;
         };
         let serve = tonic::transport::Server::builder()
-            .layer(tower::util::MapResponseLayer::new(
-                oversized_is_resource_exhausted,
-            ))
+            .layer(tower::util::MapResponseLayer::new(refusals_with_grpc_codes))
             .tcp_nodelay(true)
             .http2_keepalive_interval(Some(Duration::from_secs(30)))
             .add_service(health_service)

@@ -395,7 +395,7 @@ impl CarFollowing for CarFollowingService {
 
 /// The status for a message a stream could not read, as the unary path answers the same fault:
 /// tonic reports an oversized message as OUT_OF_RANGE (unary: RESOURCE_EXHAUSTED, see
-/// `server::oversized_is_resource_exhausted`) and an undecodable one as INTERNAL, though the
+/// `server::refusals_with_grpc_codes`) and an undecodable one as INTERNAL, though the
 /// fault is the client's (INVALID_ARGUMENT).
 fn inbound_status(e: Status) -> Status {
     let m = e.message();
