@@ -6,7 +6,7 @@
 # `sumo` waits for the server's gRPC health check, runs the shipped ring road (22 cars, 600 s)
 # with the learned model, writes summary.json and timespace.png to the `platoon-out` volume and
 # exits. Another scenario: `docker compose -f docker/compose.yaml run --rm sumo scenario
-# --server server:50051 --config onramp --leader-length-as 4.7 --out /out/onramp`.
+# --server server:50051 --config onramp --out /out/onramp`.
 name: platoon
 
 services:
