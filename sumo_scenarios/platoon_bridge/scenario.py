@@ -51,6 +51,7 @@ LOOKAHEAD = 250.0
 FREE_GAP = 150.0    # m: a vehicle without a leader this close drives freely (free-flow speed)
 STOP_BELOW = 0.1    # m/s: a vehicle counts as stopped below this speed …
 MOVING_ABOVE = 1.0  # … after having moved faster than this since its last stop
+LOGGED_EVENTS = 10  # emergency brakings written to stderr per run (all are counted)
 SPEED_TOLERANCE = 1e-3  # m/s above the allowed speed before a step counts as a violation
 RED = set("rRu")    # SUMO's signal states that forbid passing (u = red-yellow)
 YELLOW = set("yY")
@@ -397,6 +398,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         res.max_decel = d
                     if d > decel + 1e-6:
                         res.emergency_brakings += 1
+                        if res.emergency_brakings <= LOGGED_EVENTS:
+                            log(f"emergency braking at t={now:g} s: {vid} {d:.2f} m/s² > decel "
+                                f"{decel:g} m/s² on {lane}"
+                                + (" (further ones are counted in summary.json)"
+                                   if res.emergency_brakings == LOGGED_EVENTS else ""))
                 last_speed[vid] = v
                 prev_tls = last_tls.get(vid)
                 # Passed the light: it is no longer the next one, or the next one's line is
