@@ -1,4 +1,7 @@
-//! `platoon bench server`: the gRPC server under load from its own Rust client.
+//! `platoon bench server`: the gRPC server under load from its own Rust client, beside the bare
+//! model step on the same inputs, measured in the same run (in-process server only): the ratio
+//! of the p50 round trip to the bare step's p50 is the server's overhead (the issue's goal:
+//! at most 1.2× at 1000 vehicles).
 
 use crate::serve_cmd::load_served;
 use anyhow::{Context, Result, bail};
@@ -55,6 +58,8 @@ pub fn run(a: &BenchServerArgs) -> Result<()> {
         .thread_name("server")
         .enable_all()
         .build()?;
+    // The bare step of each batch size, on a copy of the served model, before the server starts.
+    let mut bare = std::collections::HashMap::new();
     let (addr, dt_s, model_name, _server) = match &a.addr {
         Some(addr) => {
             let rt = tokio::runtime::Builder::new_current_thread()
@@ -79,6 +84,11 @@ pub fn run(a: &BenchServerArgs) -> Result<()> {
         }
         None => {
             let model = load_served(&a.model)?;
+            for &n in &a.vehicles {
+                let steps = row_steps(a.steps, n);
+                let r = loadgen::bare_step(model.model(), n, steps, (steps / 10).max(2));
+                bare.insert(n, r.quantile(0.5));
+            }
             let dt = model.dt().map_or(0.5, |d| d.get());
             let name = model.info().name.clone();
             let config = ServerConfig {
@@ -108,18 +118,22 @@ pub fn run(a: &BenchServerArgs) -> Result<()> {
         }
     );
     println!(
-        "{:>8} {:>8} {:>7} {:>7} {:>10} {:>10} {:>10} {:>16}",
-        "sessions", "vehicles", "mode", "steps", "p50 ms", "p99 ms", "max ms", "vehicle-steps/s"
+        "{:>8} {:>8} {:>7} {:>7} {:>10} {:>10} {:>10} {:>16} {:>10} {:>9}",
+        "sessions",
+        "vehicles",
+        "mode",
+        "steps",
+        "p50 ms",
+        "p99 ms",
+        "max ms",
+        "vehicle-steps/s",
+        "step ms",
+        "p50/step"
     );
     for &s in &a.sessions {
         for &n in &a.vehicles {
             for &m in &modes {
-                // Keep each row to a few seconds: fewer steps for big batches.
-                let steps = if n >= 10_000 {
-                    (a.steps / 10).max(20)
-                } else {
-                    a.steps
-                };
+                let steps = row_steps(a.steps, n);
                 let cfg = LoadConfig {
                     addr: addr.clone(),
                     token: a.token.clone(),
@@ -134,8 +148,15 @@ pub fn run(a: &BenchServerArgs) -> Result<()> {
                     .block_on(loadgen::run(&cfg))
                     .map_err(|e| anyhow::anyhow!("{s} sessions × {n} vehicles, {m}: {e}"))?;
                 let ms = |d: Duration| d.as_secs_f64() * 1e3;
+                let (step, ratio) = match bare.get(&n) {
+                    Some(&b) => (
+                        format!("{:.3}", ms(b)),
+                        format!("{:.2}×", r.quantile(0.5).as_secs_f64() / b.as_secs_f64()),
+                    ),
+                    None => ("-".into(), "-".into()),
+                };
                 println!(
-                    "{:>8} {:>8} {:>7} {:>7} {:>10.3} {:>10.3} {:>10.3} {:>16.0}",
+                    "{:>8} {:>8} {:>7} {:>7} {:>10.3} {:>10.3} {:>10.3} {:>16.0} {:>10} {:>9}",
                     s,
                     n,
                     m.to_string(),
@@ -143,10 +164,29 @@ pub fn run(a: &BenchServerArgs) -> Result<()> {
                     ms(r.quantile(0.5)),
                     ms(r.quantile(0.99)),
                     ms(r.quantile(1.0)),
-                    r.throughput()
+                    r.throughput(),
+                    step,
+                    ratio
                 );
             }
         }
     }
+    if !bare.is_empty() {
+        println!(
+            "\nstep ms: p50 of the bare model step on the same inputs in this process \
+             (CarFollowingModel::step, as the server calls it, measured before the server \
+             started); p50/step: the round trip's p50 over it, the server's and the wire's share"
+        );
+    }
     Ok(())
+}
+
+/// Measured steps of a row of `n` vehicles: fewer for big batches, to keep each row to a few
+/// seconds.
+fn row_steps(steps: usize, n: usize) -> usize {
+    if n >= 10_000 {
+        (steps / 10).max(20)
+    } else {
+        steps
+    }
 }

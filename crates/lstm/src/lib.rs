@@ -44,9 +44,15 @@
 //! lane-wise operation whatever the hidden sizes), the gate matrix-vector products keep four
 //! rows of accumulators in registers with pre-broadcast weights, and σ and tanh are the
 //! branch-free rational approximation of [`activation`] (absolute error < 1e-6). All of it
-//! auto-vectorises with the default target: no `RUSTFLAGS`, no `unsafe`, one thread. The sums
-//! run in the same order in both paths, so they differ only by the approximation: about 1e-7 in
-//! the acceleration (tested ≤ 1e-5). [`bench`](mod@bench) times them.
+//! auto-vectorises with the default target (no `RUSTFLAGS`, no `unsafe`), and is compiled a
+//! second time for AVX2+FMA, which [`Kernel::Dispatched`] picks at run time where the CPU has
+//! it (1.7× the SSE2 [`Kernel::Baseline`] at 1000 vehicles); both kernels run the same IEEE
+//! operations in the same order, so their answers are bit-identical. A batch of at least
+//! 2 × [`PARALLEL_MIN_CHUNK`] vehicles is split across [`LstmModel::threads`] threads (set by
+//! [`THREADS_ENV`]), whole blocks of 8 per thread, with answers bit-identical to one thread's.
+//! The sums run in the same order in the fast and the reference path, so they differ only by
+//! the approximation: about 1e-7 in the acceleration (tested ≤ 1e-5). [`bench`](mod@bench)
+//! times them.
 //!
 //! ## Example
 //!
@@ -90,7 +96,10 @@ pub use checkpoint::{
     Checkpoint, CheckpointError, FORMAT_VERSION, INPUT_NAMES, META_FILE, OUTPUT_NAME, WEIGHTS_FILE,
     load, load_for_dt, load_model, save,
 };
-pub use model::{DT_TOLERANCE_S, LstmModel, ModelError};
+pub use model::{
+    DT_TOLERANCE_S, Kernel, LstmModel, MAX_DEFAULT_THREADS, ModelError, PARALLEL_MIN_CHUNK,
+    THREADS_ENV,
+};
 pub use weights::{
     INPUTS, LayerWeights, LstmWeights, Normalizer, PAPER_HIDDEN, SplitMix64, WeightsError,
 };

@@ -2,9 +2,11 @@
 //! [`platoon_core::CarFollowingModel`].
 
 use crate::activation::sigmoid_exact;
-use crate::fast::Fast;
+use crate::fast::{self, Fast, LANES};
 use crate::weights::{LstmWeights, Normalizer, WeightsError};
 use platoon_core::{CarFollowingModel, FollowerInput, MetresPerSecondSquared, Seconds};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 /// Why a model cannot be built or used as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -32,12 +34,56 @@ pub enum ModelError {
 /// Two dts closer than this (seconds) are the same dt.
 pub const DT_TOLERANCE_S: f64 = 1e-9;
 
+/// Which compiled version of the fast step runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Kernel {
+    /// As compiled for the crate's target, whatever the CPU: SSE2 on x86-64 without
+    /// `RUSTFLAGS` (two 4-lane registers per block quantity).
+    Baseline,
+    /// The best version for the CPU it runs on, chosen at run time: AVX2 (one 8-lane register
+    /// per block quantity) where the CPU has AVX2 and FMA, else [`Kernel::Baseline`]. What
+    /// [`CarFollowingModel::step`] and [`LstmModel::step_raw`] use. The same IEEE operations in
+    /// the same order as the baseline, so the answers are bit-identical (tested).
+    Dispatched,
+}
+
+impl Kernel {
+    /// The target [`Kernel::Dispatched`] runs on this CPU: `x86_64+avx2+fma`, or `baseline`.
+    pub fn dispatched_target() -> &'static str {
+        fast::dispatched_target()
+    }
+}
+
+/// The fewest vehicles each thread of a split step gets: [`CarFollowingModel::step`] uses
+/// `min(threads, n / PARALLEL_MIN_CHUNK)` threads, so a batch is split only from
+/// `2 · PARALLEL_MIN_CHUNK` = 2048 vehicles.
+///
+/// Why 1024, measured on a 2-core AMD EPYC (Zen 3) VM: one thread steps a vehicle in 157 ns
+/// (AVX2 kernel, `platoon bench inference`), and starting and joining a scoped thread costs
+/// 26 µs at best, about 40 µs typically. Two threads on N vehicles should then take
+/// N · 157 ns / 2 + 26–40 µs: even with one thread near N = 400, 1.5× faster from about 1200,
+/// 1.7× from about 2000, 1.9× at 10 000. Below 2048 the gain is not worth the risk on a busy
+/// machine, where a thread that has to wait for a core costs up to milliseconds (with both
+/// cores taken by other work, 2 threads measured 0.9× one thread at 4096–10 000 vehicles and
+/// several times slower at 512–2048).
+pub const PARALLEL_MIN_CHUNK: usize = 1024;
+
+/// The default cap on [`LstmModel::threads`] when [`THREADS_ENV`] is not set.
+pub const MAX_DEFAULT_THREADS: usize = 8;
+
+/// Environment variable that sets the threads of the split step ([`LstmModel::threads`]) of
+/// every model built afterwards: a positive integer. Unset, empty or not a positive integer:
+/// the CPUs available ([`std::thread::available_parallelism`]), at most
+/// [`MAX_DEFAULT_THREADS`]. (Not `PLATOON_THREADS`: that is the server's async worker threads.)
+pub const THREADS_ENV: &str = "PLATOON_INFERENCE_THREADS";
+
 /// The LSTM car-following model, ready to step batches of vehicles.
 ///
 /// Holds the weights as given ([`LstmModel::weights`], used by [`LstmModel::step_reference`])
 /// and a re-packed copy for the fast path ([`LstmModel::step_raw`] and
 /// [`CarFollowingModel::step`]). See the crate documentation for the definition. Cheap to share:
-/// stepping takes `&self` and allocates only a few small scratch buffers per call.
+/// stepping takes `&self` and allocates only a few small scratch buffers per call (and, for a
+/// batch split across threads, starts and joins the threads: see [`LstmModel::threads`]).
 #[derive(Clone, Debug)]
 pub struct LstmModel {
     name: String,
@@ -49,6 +95,7 @@ pub struct LstmModel {
     content_hash: Option<String>,
     training: serde_json::Value,
     domain: Option<platoon_core::OperatingDomain>,
+    threads: usize,
 }
 
 impl LstmModel {
@@ -74,7 +121,23 @@ impl LstmModel {
             content_hash: None,
             training: serde_json::Value::Null,
             domain: None,
+            threads: default_threads(),
         })
+    }
+
+    /// Sets the most threads [`CarFollowingModel::step`] splits a batch across (at least 1).
+    pub fn with_threads(mut self, threads: usize) -> Self {
+        self.threads = threads.max(1);
+        self
+    }
+
+    /// The most threads [`CarFollowingModel::step`] splits a batch across: from [`THREADS_ENV`]
+    /// when set, else the CPUs available, at most [`MAX_DEFAULT_THREADS`]; see
+    /// [`LstmModel::with_threads`]. A batch of n vehicles uses
+    /// `min(threads, n / PARALLEL_MIN_CHUNK)` of them (one below 2048 vehicles). The answers do
+    /// not depend on it: each vehicle's arithmetic is its own, the same whichever thread does it.
+    pub fn threads(&self) -> usize {
+        self.threads
     }
 
     /// Attaches provenance: the checkpoint's content hash and its training record.
@@ -142,15 +205,114 @@ impl LstmModel {
         }
     }
 
-    /// The fast step on raw `f32` inputs: `inputs[n] = (v m/s, Δv m/s, Δx m)`, not normalised;
-    /// `state` is `[n · state_len]`, read and overwritten; `accel[n]` receives m/s².
+    /// The fast step on raw `f32` inputs, one thread, [`Kernel::Dispatched`]:
+    /// `inputs[n] = (v m/s, Δv m/s, Δx m)`, not normalised; `state` is `[n · state_len]`, read
+    /// and overwritten; `accel[n]` receives m/s².
     ///
     /// # Panics
     /// When the slice lengths disagree.
     pub fn step_raw(&self, inputs: &[[f32; 3]], state: &mut [f32], accel: &mut [f32]) {
+        self.step_raw_with(Kernel::Dispatched, 1, inputs, state, accel);
+    }
+
+    /// [`LstmModel::step_raw`] with the given kernel, split across `threads` threads (0 counts
+    /// as 1) whatever the batch size: contiguous runs of whole blocks of 8 vehicles, so every
+    /// vehicle goes through the same block shape as in one thread and the answers are
+    /// bit-identical to it.
+    ///
+    /// # Panics
+    /// When the slice lengths disagree.
+    pub fn step_raw_with(
+        &self,
+        kernel: Kernel,
+        threads: usize,
+        inputs: &[[f32; 3]],
+        state: &mut [f32],
+        accel: &mut [f32],
+    ) {
         self.check_lengths(inputs.len(), state.len(), accel.len());
-        self.fast
-            .run(inputs.len(), |i| inputs[i], state, |i, a| accel[i] = a);
+        let dispatched = kernel == Kernel::Dispatched;
+        self.split(threads, inputs, state, accel, |i, s, a| {
+            fast::run_raw(&self.fast, dispatched, i, s, a);
+        });
+    }
+
+    /// [`CarFollowingModel::step`] with the given kernel, split across `threads` threads (0
+    /// counts as 1) whatever the batch size, as [`LstmModel::step_raw_with`].
+    ///
+    /// # Panics
+    /// When the slice lengths disagree.
+    pub fn step_with(
+        &self,
+        kernel: Kernel,
+        threads: usize,
+        inputs: &[FollowerInput],
+        state: &mut [f32],
+        accel: &mut [MetresPerSecondSquared],
+    ) {
+        self.check_lengths(inputs.len(), state.len(), accel.len());
+        let dispatched = kernel == Kernel::Dispatched;
+        self.split(threads, inputs, state, accel, |i, s, a| {
+            fast::run_followers(&self.fast, dispatched, i, s, a);
+        });
+    }
+
+    /// The threads [`CarFollowingModel::step`] uses for `n` vehicles.
+    fn threads_for(&self, n: usize) -> usize {
+        self.threads.min(n / PARALLEL_MIN_CHUNK).max(1)
+    }
+
+    /// Runs `f` on `threads` contiguous chunks of whole [`LANES`]-blocks, on `threads − 1`
+    /// scoped threads and the calling one. Lengths already checked.
+    fn split<I: Sync, A: Send>(
+        &self,
+        threads: usize,
+        inputs: &[I],
+        state: &mut [f32],
+        accel: &mut [A],
+        f: impl Fn(&[I], &mut [f32], &mut [A]) + Sync,
+    ) {
+        let n = inputs.len();
+        let threads = threads.max(1);
+        // Whole blocks per chunk: the one-thread step cuts the batch into blocks of LANES from
+        // vehicle 0 and the remainder at the end; chunks that start on a multiple of LANES cut
+        // it at the same places, the remainder still last.
+        let chunk = n.div_ceil(threads).next_multiple_of(LANES);
+        if threads == 1 || chunk >= n {
+            f(inputs, state, accel);
+            return;
+        }
+        let s = self.state_len;
+        // The chunks as work items that any thread takes, so that one which cannot be started
+        // (resource limits) is no reason to fail a step: the others, this one included, take
+        // its chunk.
+        type Item<'a, I, A> = Mutex<Option<(&'a [I], &'a mut [f32], &'a mut [A])>>;
+        let items: Vec<Item<'_, I, A>> = inputs
+            .chunks(chunk)
+            .zip(state.chunks_mut(chunk * s))
+            .zip(accel.chunks_mut(chunk))
+            .map(|((i, st), a)| Mutex::new(Some((i, st, a))))
+            .collect();
+        let next = AtomicUsize::new(0);
+        let work = || {
+            while let Some(item) = items.get(next.fetch_add(1, Ordering::Relaxed)) {
+                let taken = item.lock().unwrap_or_else(PoisonError::into_inner).take();
+                if let Some((i, st, a)) = taken {
+                    f(i, st, a);
+                }
+            }
+        };
+        std::thread::scope(|scope| {
+            for _ in 1..items.len() {
+                let started = std::thread::Builder::new()
+                    .name("platoon-lstm".into())
+                    .spawn_scoped(scope, work);
+                if started.is_err() {
+                    break;
+                }
+            }
+            work();
+        });
     }
 
     /// The reference step: the definition written as plain loops over the unpacked weights,
@@ -262,12 +424,43 @@ impl CarFollowingModel for LstmModel {
         state: &mut [f32],
         accel: &mut [MetresPerSecondSquared],
     ) {
-        self.check_lengths(inputs.len(), state.len(), accel.len());
-        self.fast.run(
-            inputs.len(),
-            |i| raw_inputs(&inputs[i]),
+        self.step_with(
+            Kernel::Dispatched,
+            self.threads_for(inputs.len()),
+            inputs,
             state,
-            |i, a| accel[i] = MetresPerSecondSquared(f64::from(a)),
+            accel,
         );
+    }
+}
+
+/// [`LstmModel::threads`] when a model is built: [`THREADS_ENV`], else the CPUs available.
+fn default_threads() -> usize {
+    let available = std::thread::available_parallelism().map_or(1, |n| n.get());
+    parse_threads(std::env::var(THREADS_ENV).ok().as_deref(), available)
+}
+
+/// A positive integer `value`, else `available` capped at [`MAX_DEFAULT_THREADS`].
+fn parse_threads(value: Option<&str>, available: usize) -> usize {
+    value
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .filter(|&t| t > 0)
+        .unwrap_or_else(|| available.clamp(1, MAX_DEFAULT_THREADS))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn threads_from_the_environment() {
+        assert_eq!(parse_threads(None, 2), 2);
+        assert_eq!(parse_threads(None, 64), MAX_DEFAULT_THREADS);
+        assert_eq!(parse_threads(None, 0), 1);
+        assert_eq!(parse_threads(Some("3"), 2), 3);
+        assert_eq!(parse_threads(Some(" 16 "), 2), 16);
+        assert_eq!(parse_threads(Some("0"), 2), 2);
+        assert_eq!(parse_threads(Some(""), 2), 2);
+        assert_eq!(parse_threads(Some("two"), 2), 2);
     }
 }

@@ -4,7 +4,10 @@ use platoon_core::{
     CarFollowingModel, FollowerInput, GenerateError, GenerationOptions, Metres, MetresPerSecond,
     MetresPerSecondSquared, PlatoonWindow, Seconds, WindowId, generate,
 };
-use platoon_lstm::{LayerWeights, LstmModel, LstmWeights, ModelError, Normalizer, SplitMix64};
+use platoon_lstm::{
+    Kernel, LayerWeights, LstmModel, LstmWeights, ModelError, Normalizer, PARALLEL_MIN_CHUNK,
+    SplitMix64,
+};
 
 fn input(v: f64, leader: f64, spacing: f64) -> FollowerInput {
     FollowerInput {
@@ -158,6 +161,155 @@ fn fast_matches_reference() {
                 "hidden {hidden:?}, n {n}: state differs by {worst_s:e}"
             );
         }
+    }
+}
+
+fn bits(a: &[MetresPerSecondSquared]) -> Vec<u64> {
+    a.iter().map(|x| x.get().to_bits()).collect()
+}
+
+fn bits32(s: &[f32]) -> Vec<u32> {
+    s.iter().map(|x| x.to_bits()).collect()
+}
+
+/// The baseline (SSE2) and the dispatched (AVX2 where the CPU has it) kernels: both within the
+/// fast-vs-reference tolerance, and in fact bit-identical, accelerations and carried state, since
+/// they run the same IEEE operations in the same order (no FMA contraction).
+#[test]
+fn kernels_agree() {
+    eprintln!("dispatched kernel: {}", Kernel::dispatched_target());
+    let cases: &[(&[usize], &[usize])] = &[
+        (&[10, 10, 5], &[1, 3, 7, 8, 100, 1000]),
+        (&[1], &[1, 5, 9]),
+        (&[3, 6], &[2, 4, 17]),
+        (&[16, 2, 9, 4], &[3, 8, 33]),
+        (&[7, 12], &[13, 40]),
+    ];
+    let mut rng = SplitMix64::new(21);
+    for &(hidden, ns) in cases {
+        let m = model(hidden, 8);
+        let s = m.state_len();
+        for &n in ns {
+            let mut st = [
+                vec![0.0f32; n * s],
+                vec![0.0f32; n * s],
+                vec![0.0f32; n * s],
+            ];
+            let mut acc = [(); 3].map(|()| vec![MetresPerSecondSquared::ZERO; n]);
+            let [s_base, s_disp, s_ref] = &mut st;
+            let [a_base, a_disp, a_ref] = &mut acc;
+            for step in 0..4 {
+                let inputs = random_inputs(&mut rng, n);
+                m.step_with(Kernel::Baseline, 1, &inputs, s_base, a_base);
+                m.step_with(Kernel::Dispatched, 1, &inputs, s_disp, a_disp);
+                m.step_reference(&inputs, s_ref, a_ref);
+                for (x, y) in a_disp.iter().zip(a_ref.iter()) {
+                    assert!(
+                        (x.get() - y.get()).abs() <= 1e-5,
+                        "hidden {hidden:?}, n {n}, step {step}: dispatched {x:?} vs reference {y:?}"
+                    );
+                }
+                assert_eq!(
+                    bits(a_base),
+                    bits(a_disp),
+                    "hidden {hidden:?}, n {n}, step {step}"
+                );
+                assert_eq!(bits32(s_base), bits32(s_disp), "hidden {hidden:?}, n {n}");
+            }
+        }
+    }
+    // And through the raw entry points.
+    let m = model(&[10, 10, 5], 2);
+    let n = 29;
+    let raw: Vec<[f32; 3]> = random_inputs(&mut rng, n)
+        .iter()
+        .map(platoon_lstm::model::raw_inputs)
+        .collect();
+    let (mut s1, mut s2) = (vec![0.0f32; n * 50], vec![0.0f32; n * 50]);
+    let (mut a1, mut a2) = (vec![0.0f32; n], vec![0.0f32; n]);
+    m.step_raw_with(Kernel::Baseline, 1, &raw, &mut s1, &mut a1);
+    m.step_raw(&raw, &mut s2, &mut a2);
+    assert_eq!(bits32(&a1), bits32(&a2));
+    assert_eq!(bits32(&s1), bits32(&s2));
+}
+
+/// A batch split across threads gives bit for bit the one-thread answer, accelerations and
+/// carried state, over several steps: whole blocks of 8 per thread, so each vehicle goes
+/// through the same block shape as in one thread.
+#[test]
+fn split_step_is_bit_identical() {
+    let m = model(&[10, 10, 5], 4);
+    let s = m.state_len();
+    let mut rng = SplitMix64::new(5);
+    for n in [1, 7, 8, 1000, 10007] {
+        let k = if n > 1000 { 2 } else { 3 };
+        let steps: Vec<Vec<FollowerInput>> = (0..k).map(|_| random_inputs(&mut rng, n)).collect();
+        let run = |kernel: Kernel, threads: usize| {
+            let mut st = vec![0.0f32; n * s];
+            let mut acc = vec![MetresPerSecondSquared::ZERO; n];
+            let mut out = Vec::new();
+            for inputs in &steps {
+                m.step_with(kernel, threads, inputs, &mut st, &mut acc);
+                out.push(bits(&acc));
+            }
+            (out, bits32(&st))
+        };
+        let one = run(Kernel::Dispatched, 1);
+        for threads in [2, 3] {
+            assert_eq!(
+                run(Kernel::Dispatched, threads),
+                one,
+                "n {n}, {threads} threads"
+            );
+        }
+        assert_eq!(run(Kernel::Baseline, 3), one, "n {n}, baseline, 3 threads");
+        // More threads than blocks (10007 vehicles: 1251 blocks, the last one partial).
+        assert_eq!(run(Kernel::Dispatched, 64), one, "n {n}, 64 threads");
+        if n < 1000 {
+            assert_eq!(
+                run(Kernel::Dispatched, 0),
+                one,
+                "n {n}, 0 threads (taken as 1)"
+            );
+        }
+
+        // The raw entry point.
+        let raw: Vec<[f32; 3]> = steps[0]
+            .iter()
+            .map(platoon_lstm::model::raw_inputs)
+            .collect();
+        let (mut s1, mut s3) = (vec![0.0f32; n * s], vec![0.0f32; n * s]);
+        let (mut a1, mut a3) = (vec![0.0f32; n], vec![0.0f32; n]);
+        m.step_raw(&raw, &mut s1, &mut a1);
+        m.step_raw_with(Kernel::Dispatched, 3, &raw, &mut s3, &mut a3);
+        assert_eq!(bits32(&a1), bits32(&a3), "raw, n {n}");
+        assert_eq!(bits32(&s1), bits32(&s3), "raw, n {n}");
+    }
+}
+
+/// [`CarFollowingModel::step`] splits big batches across the model's threads (as the server
+/// calls it) and answers exactly as one thread does.
+#[test]
+fn step_splits_big_batches_with_the_same_answers() {
+    let one = model(&[10, 10, 5], 6).with_threads(1);
+    let three = one.clone().with_threads(3);
+    assert_eq!((one.threads(), three.threads()), (1, 3));
+    assert_eq!(one.clone().with_threads(0).threads(), 1);
+    assert!(model(&[4], 1).threads() >= 1);
+    let s = one.state_len();
+    let mut rng = SplitMix64::new(9);
+    // Below the threshold (no split), at it (2 threads), well above it (3 threads).
+    for n in [2 * PARALLEL_MIN_CHUNK - 1, 2 * PARALLEL_MIN_CHUNK, 10_007] {
+        let (mut s1, mut s3) = (vec![0.0f32; n * s], vec![0.0f32; n * s]);
+        let mut a1 = vec![MetresPerSecondSquared::ZERO; n];
+        let mut a3 = a1.clone();
+        for _ in 0..2 {
+            let inputs = random_inputs(&mut rng, n);
+            one.step(&inputs, &mut s1, &mut a1);
+            three.step(&inputs, &mut s3, &mut a3);
+            assert_eq!(bits(&a1), bits(&a3), "n {n}");
+        }
+        assert_eq!(bits32(&s1), bits32(&s3), "n {n}");
     }
 }
 

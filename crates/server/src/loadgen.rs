@@ -1,9 +1,14 @@
 //! A load generator: S sessions of N vehicles, each driven for K steps, unary or streaming, with
 //! per-step round-trip latencies. Behind `platoon bench server`; also the Rust client that tests
-//! and users can copy from.
+//! and users can copy from. [`bare_step`] times the model step alone on the same inputs, the
+//! floor under a round trip.
 
 use crate::pb;
 use crate::pb::car_following_client::CarFollowingClient;
+use crate::served::DEFAULT_LEADER_LENGTH;
+use platoon_core::{
+    CarFollowingModel, FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared,
+};
 use std::time::{Duration, Instant};
 use tonic::metadata::MetadataValue;
 use tonic::service::interceptor::InterceptedService;
@@ -147,6 +152,47 @@ pub fn step_request(session_id: &str, k: u64, vehicles: usize) -> pb::StepReques
             .push(8.0 + 1.2 * v + 4.0 * (0.1 * t + phase).cos().abs());
     }
     r
+}
+
+/// The model step alone on what the server computes for [`step_request`]'s inputs: `vehicles`
+/// vehicles, each with a leader at the default leader length (as a session converts them), the
+/// state carried from step to step; `warmup` unmeasured steps, then `steps` timed ones, in this
+/// thread. The report's latencies are those of the [`CarFollowingModel::step`] calls alone (the
+/// inputs are built outside the timing): the least a server step of that size can cost.
+pub fn bare_step(
+    model: &dyn CarFollowingModel,
+    vehicles: usize,
+    steps: usize,
+    warmup: usize,
+) -> LoadReport {
+    let mut state = vec![0.0f32; vehicles * model.state_len()];
+    let mut accel = vec![MetresPerSecondSquared::ZERO; vehicles];
+    let mut inputs = Vec::with_capacity(vehicles);
+    let mut latencies = Vec::with_capacity(steps);
+    let mut wall = Duration::ZERO;
+    for k in 0..(warmup + steps) as u64 {
+        let r = step_request("bare", k, vehicles);
+        inputs.clear();
+        inputs.extend((0..vehicles).map(|i| FollowerInput {
+            speed: MetresPerSecond(r.speed_mps[i]),
+            leader_speed: MetresPerSecond(r.leader_speed_mps[i]),
+            spacing: Metres(r.spacing_m[i]),
+            leader_length: DEFAULT_LEADER_LENGTH,
+        }));
+        let t0 = Instant::now();
+        model.step(std::hint::black_box(&inputs), &mut state, &mut accel);
+        let dt = t0.elapsed();
+        std::hint::black_box(&accel);
+        if k >= warmup as u64 {
+            latencies.push(dt);
+            wall += dt;
+        }
+    }
+    LoadReport {
+        latencies,
+        wall,
+        vehicle_steps: (steps * vehicles) as u64,
+    }
 }
 
 async fn run_session(cfg: LoadConfig) -> Result<(Vec<Duration>, Instant, Instant), Status> {
