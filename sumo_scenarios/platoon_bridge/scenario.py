@@ -98,6 +98,8 @@ class ScenarioResult:
     observed_types: list[str] = field(default_factory=list)
     samples: list[tuple[float, float, float]] = field(default_factory=list)  # (t, x, v)
     x_len: float = 0.0
+    # Whether the network is one closed loop (a ring road): positions are then along the loop.
+    loop: bool = False
     vehicle_steps: int = 0
     driven_vehicle_steps: int = 0
     speed_sum: float = 0.0
@@ -211,9 +213,39 @@ def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lan
     return stop, nxt
 
 
+def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
+    """Where each edge starts along the network, and the loop's length, when the network's edges
+    form one closed loop (a ring road: each edge leads to exactly one edge, and following them
+    visits every edge once before coming back); None for any other network. Read from the
+    network's links, not from its file name."""
+    edges = [e for e in E.getIDList() if not e.startswith(":")]
+    if not edges:
+        return None
+    succ: dict[str, str] = {}
+    for e in edges:
+        nxt = {link[0].rsplit("_", 1)[0] for i in range(E.getLaneNumber(e))
+               for link in L.getLinks(f"{e}_{i}")}
+        if len(nxt) != 1:
+            return None
+        succ[e] = nxt.pop()
+    order = [edges[0]]
+    e = succ[edges[0]]
+    while e != edges[0]:
+        if e in order or e not in succ:
+            return None
+        order.append(e)
+        e = succ[e]
+    if len(order) != len(edges):
+        return None
+    offsets, x = {}, 0.0
+    for e in order:
+        offsets[e] = x
+        x += L.getLength(f"{e}_0")
+    return offsets, x
+
+
 def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as):
     V, S, T, L = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype, sumo.t.lane
-    ring = "ring" in cfg.name
     dt = S.getDeltaT()
     with sumo.guard("reading vTypes"):
         types = list(T.getIDList())
@@ -258,10 +290,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     seen_collisions: set[tuple[str, str]] = set()
     sumo_driven = session is None
     t0 = time.perf_counter()
-    C = 0.0
+    with sumo.guard("network"):
+        loop = _loop_offsets(E, L)
+    ring = loop is not None
+    edge_start, C = loop if loop is not None else ({}, 0.0)
+    res.loop = ring
     if ring:
-        with sumo.guard("network"):
-            C = sum(L.getLength(l) for l in L.getIDList() if not l.startswith(":"))
         res.x_len = C
 
     def lane_length(lane: str) -> float:
@@ -288,8 +322,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 tid = type_of[vid] = V.getTypeID(vid)
                 lim_of[vid] = vtype_params.get(tid)
                 if ring:
-                    lane = V.getLaneID(vid)
-                    start_x[vid] = V.getLanePosition(vid) + (0.0 if lane.startswith("south") else C / 2)
+                    start_x[vid] = edge_start.get(V.getRoadID(vid), 0.0) + V.getLanePosition(vid)
                 if tid in observed:
                     watched.append(vid)
                     watched_set.add(vid)
@@ -510,7 +543,7 @@ def summary(res: ScenarioResult) -> dict:
         "model": res.model.get("name", "sumo (no server)"),
         "model_content_hash": res.model.get("content_hash"),
         "driven_vtypes": res.driven_types, "observed_vtypes": res.observed_types,
-        "dt_s": res.dt, "end_s": res.end,
+        "dt_s": res.dt, "end_s": res.end, "closed_loop": res.loop,
         "steps": res.steps, "departed": res.departed, "arrived": res.arrived,
         "driven_vehicles": res.driven_vehicles, "max_driven_at_once": res.max_driven,
         "mean_speed_mps": res.speed_sum / res.vehicle_steps if res.vehicle_steps else 0.0,
@@ -568,7 +601,7 @@ def write_outputs(out: Path, res: ScenarioResult) -> dict:
     s = summary(res)
     if res.samples:
         vmax = max(v for _, _, v in res.samples) or 1.0
-        ring = "ring" in res.config.name
+        ring = res.loop
         ylabel = "position along the ring (m)" if ring else "network x coordinate (m)"
         title = (f"{res.config.name}: time-space diagram, {s.get('model', '?')} "
                  f"(mean speed {s.get('mean_speed_mps', float('nan')):.2f} m/s, "
@@ -578,7 +611,7 @@ def write_outputs(out: Path, res: ScenarioResult) -> dict:
                                                     title=title, ylabel=ylabel))
         s["timespace"] = {"file": "timespace.png", "x": "time 0..%g s" % res.end,
                           "y": ("position along the ring 0..%.1f m" % res.x_len
-                                if "ring" in res.config.name else
+                                if res.loop else
                                 "network x coordinate 0..%.0f m" % res.x_len),
                           "colour": f"speed, red 0 m/s to green {vmax:.1f} m/s"}
     write_atomically(out / "summary.json", lambda f: f.write(json.dumps(s, indent=2) + "\n"))

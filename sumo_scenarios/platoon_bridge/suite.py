@@ -34,7 +34,8 @@ def checks(learned: dict, sumo: dict, name: str) -> list[tuple[str, bool, str]]:
     fl, fs = learned["free_flow_speed_mps"], sumo["free_flow_speed_mps"]
     if fl is not None and fs:
         out.append(("free-flow", abs(fl - fs) <= FREE_FLOW_TOL * fs, f"{fl:.2f} vs {fs:.2f} m/s"))
-    if "ring" in name:
+    # Sugiyama's experiment: on a closed loop (a ring road, read from the network) waves form.
+    if learned.get("closed_loop"):
         sd = learned["speed_std_mps"]
         out.append(("waves", sd > WAVE_STD, f"speed sd {sd:.2f} m/s"))
     return out

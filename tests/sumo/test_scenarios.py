@@ -5,6 +5,7 @@ model — no collision, the allowed speed, red lights — on any step length."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import sys
 import unittest
 
@@ -40,11 +41,35 @@ class Scenarios(unittest.TestCase):
         self.assertEqual(s["collisions"], 0, s["collision_events"])
         self.assertEqual(s["teleports"], 0)
         self.assertTrue(s["complete"])
+        # Recognised as a ring from its links (not its name): positions along the loop.
+        self.assertTrue(s["closed_loop"])
 
     def test_ring_sumo_idm(self):
         s = self.run_scenario("ring", "--end", "300", "--sumo-only")
         self.assertEqual(s["driven_vehicles"], 0)
         self.assertEqual(s["collisions"], 0)
+
+    def test_closed_loops_from_the_network(self):
+        from platoon_bridge.scenario import _loop_offsets
+        from platoon_bridge.sim import Sumo
+        nets = Path(__file__).resolve().parents[2] / "sumo_scenarios" / "networks"
+        for name, loop in (("ring", True), ("onramp", False), ("lanedrop", False),
+                           ("arterial", False)):
+            sumo = Sumo(["-n", str(nets / f"{name}.net.xml")])
+            try:
+                got = _loop_offsets(sumo.t.edge, sumo.t.lane)
+                lanes = [l for l in sumo.t.lane.getIDList() if not l.startswith(":")]
+                length = sum(sumo.t.lane.getLength(l) for l in lanes)
+            finally:
+                sumo.close()
+            self.assertEqual(got is not None, loop, name)
+            if loop:
+                offsets, c = got
+                # Every edge once, starting where the previous one ends; the loop's length is
+                # its lanes' (one lane per edge on the ring).
+                self.assertEqual(sorted(offsets.values())[0], 0.0)
+                self.assertEqual(len(offsets), len(lanes))
+                self.assertAlmostEqual(c, length, places=6)
 
     def test_onramp_learned_behind_trucks_without_a_flag(self):
         # The server shows every leader at its true bumper gap as a 4.7 m car (the Int-LSTM was

@@ -59,7 +59,22 @@ pub fn load_spec(spec: &str) -> Result<Loaded> {
 }
 
 /// The model named on the command line, for offline generation (see [`load_spec`]).
+///
+/// `A+B+…` (two or more specs joined by `+`) is the ensemble of those models: the mean of their
+/// accelerations, each with its own state ([`platoon_core::Ensemble`]).
 pub fn load(spec: &str) -> Result<Box<dyn CarFollowingModel>> {
+    if spec.contains('+') {
+        let members = spec
+            .split('+')
+            .map(load)
+            .collect::<Result<Vec<_>>>()
+            .with_context(|| format!("loading the ensemble {spec}"))?;
+        let name = format!("ensemble of {}", members.len());
+        return Ok(Box::new(
+            platoon_core::Ensemble::new(name, members)
+                .with_context(|| format!("ensemble {spec}"))?,
+        ));
+    }
     Ok(match load_spec(spec)? {
         Loaded::PaperIdm => Box::new(Idm::paper()),
         Loaded::Idm(f) => Box::new(f.model()),

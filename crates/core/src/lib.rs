@@ -40,6 +40,7 @@
 
 pub mod calibrate;
 pub mod drive;
+pub mod ensemble;
 pub mod generate;
 pub mod idm;
 pub mod kinematics;
@@ -53,6 +54,7 @@ pub use drive::{
     DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, OperatingDomain, Situation, VehicleLimits,
     same_dt,
 };
+pub use ensemble::{Ensemble, EnsembleError};
 pub use generate::{GenerateError, GenerationOptions, generate};
 pub use idm::{Idm, IdmParams};
 pub use kinematics::{VehicleState, euler_step};
