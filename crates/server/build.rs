@@ -7,7 +7,10 @@ use std::path::PathBuf;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let proto_root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../proto");
     let file = proto_root.join("platoon/v1/car_following.proto");
-    println!("cargo:rerun-if-changed={}", file.display());
+    // Relative to the package root, so that cargo checks the .proto of the checkout it builds:
+    // an absolute path made one clone's build reuse another clone's generated code from a
+    // target folder they share (seen: a proto change not picked up from a second checkout).
+    println!("cargo:rerun-if-changed=../../proto/platoon/v1/car_following.proto");
     let fds = protox::compile([&file], [&proto_root])?;
     let out = PathBuf::from(std::env::var("OUT_DIR")?);
     std::fs::write(out.join("platoon_descriptor.bin"), fds.encode_to_vec())?;

@@ -182,16 +182,20 @@ def _can_stop(v: float, dist: float, decel: float, min_gap: float, dt: float) ->
 
 
 def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lane_len: float,
-                   committed: set, dt: float, has_tls: bool = True) -> tuple[float, tuple | None]:
-    """The nearest point ahead the vehicle must stop before (inf if none), and the next traffic
-    light as (tls id, link index, distance, state) for the red-light check.
+                   committed: set, dt: float, has_tls: bool = True, now: float = 0.0,
+                   next_switch=None) -> tuple[float, tuple | None, float, float]:
+    """The nearest point ahead the vehicle must stop before (inf if none), the next traffic
+    light as (tls id, link index, distance, state) for the red-light check, and the line the
+    vehicle is committed to cross with the time left before red (inf, inf if none).
 
     A red light is a stop point; so is a yellow one, unless the vehicle could not stop before its
     line at its decel when it first saw it yellow: then, as in SUMO, it is committed to pass
-    (``committed`` holds (vehicle, tls, link)) — until the light turns red while it can still stop
-    at its emergency decel (SUMO's "brake hard to avoid passing a red light")."""
+    (``committed`` holds (vehicle, tls, link)) and the server makes it cross before the light's
+    next switch (``next_switch(tls)``, the red) — until the light turns red while it can still
+    stop at its emergency decel (SUMO's "brake hard to avoid passing a red light")."""
     _, decel, edecel, mingap, _, _ = lim
     stop = math.inf
+    pass_d = pass_t = math.inf
     tls = V.getNextTLS(vid) if has_tls else ()
     nxt = tuple(tls[0]) if tls else None
     if nxt is not None and nxt[2] < LOOKAHEAD:
@@ -203,6 +207,10 @@ def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lan
             committed.discard(key)
         if (state in RED or state in YELLOW) and key not in committed:
             stop = max(0.0, dist)
+        elif state in YELLOW and next_switch is not None and dist >= 0.0:
+            # SUMO switches lights at the start of a step: a switch due at `now` already acts
+            # on the coming step, so the time left may be 0 (no step left to cross in).
+            pass_d, pass_t = dist, max(next_switch(nxt[0]) - now, 1e-3)
     if lane_len - pos < LOOKAHEAD and not lane.startswith(":"):
         best = V.getBestLanes(vid)
         here = [b for b in best if b[0] == lane]
@@ -210,7 +218,7 @@ def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lan
             reach = max(b[1] for b in best)
             if here[0][1] < reach - 1e-6:   # this lane ends before the best lane does
                 stop = min(stop, max(0.0, here[0][1] - pos))
-    return stop, nxt
+    return stop, nxt, pass_d, pass_t
 
 
 def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
@@ -279,6 +287,18 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     lane_len: dict[str, float] = {}
     committed: set[tuple] = set()
     TL = sumo.t.trafficlight
+    # The next switch of each light, read once per light and step (committed vehicles only).
+    switch_at: dict[str, float] = {}
+    switch_step = [-1.0]
+
+    def next_switch(tls_id: str) -> float:
+        if switch_step[0] != now:
+            switch_at.clear()
+            switch_step[0] = now
+        t = switch_at.get(tls_id)
+        if t is None:
+            t = switch_at[tls_id] = TL.getNextSwitch(tls_id)
+        return t
     E = sumo.t.edge
     with sumo.guard("network"):
         has_tls = TL.getIDCount() > 0
@@ -414,8 +434,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 allowed = get_allowed(vid)
                 lead = get_leader(vid, LOOKAHEAD)
                 lane, pos = get_lane(vid), get_pos(vid)
-                stop, tls = _stop_distance(V, vid, v, lim, lane, pos, lane_length(lane),
-                                           committed, dt, has_tls)
+                stop, tls, pass_d, pass_t = _stop_distance(V, vid, v, lim, lane, pos,
+                                                           lane_length(lane), committed, dt,
+                                                           has_tls, now, next_switch)
                 res.observed_steps += 1
                 over = v - allowed
                 if over > SPEED_TOLERANCE:
@@ -480,14 +501,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 else:
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
                 rows.append((idmap.get(vid), v, lv, sp, ll, has, max(allowed, 1e-3), accel, decel,
-                             edecel, mingap, tau, ldecel, stop))
+                             edecel, mingap, tau, ldecel, stop, pass_d, pass_t))
                 names.append(vid)
                 res.driven_speed_sum += v
             res.driven_vehicle_steps += len(rows)
             res.max_driven = max(res.max_driven, len(rows))
-            cols = [list(c) for c in zip(*rows)] if rows else [[] for _ in range(14)]
+            cols = [list(c) for c in zip(*rows)] if rows else [[] for _ in range(16)]
             req = dict(zip(("ids", "v", "lv", "s", "ll", "has", "allowed", "accel", "decel",
-                            "edecel", "mingap", "tau", "ldecel", "stop"), cols))
+                            "edecel", "mingap", "tau", "ldecel", "stop", "pass_d", "pass_t"),
+                           cols))
         t_call = time.perf_counter()
         if drive and req["ids"]:
             try:
@@ -498,7 +520,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                                      "emergency_decel_mps2": req["edecel"],
                                      "min_gap_m": req["mingap"], "time_headway_s": req["tau"],
                                      "leader_decel_mps2": req["ldecel"],
-                                     "stop_distance_m": req["stop"]})
+                                     "stop_distance_m": req["stop"],
+                                     "pass_distance_m": req["pass_d"],
+                                     "pass_time_s": req["pass_t"]})
             except ServerLost as e:
                 if on_server_loss != "sumo":
                     raise

@@ -26,6 +26,10 @@
 //!    light's stop line, the end of a lane it may not leave) — braking at its comfortable decel
 //!    and keeping `min_gap`; Krauss' and Gipps' condition, written for Euler steps of dt. Only
 //!    this cap may ask for more than decel, up to the emergency deceleration (what SUMO does).
+//! 5. **Yellow commitment** ([`Situation::pass_by`]): a vehicle that could not stop for a yellow
+//!    light at its decel is committed to cross (SUMO's rule); it then accelerates at least
+//!    enough to cross the line before red ([`clearing_accel`]), within accel, below the allowed
+//!    speed and the safe speed behind a leader.
 //!
 //! Units are SI; gaps are bumper to bumper. Everything here is plain arithmetic on one vehicle:
 //! the server runs it per vehicle after the batched model step, and offline generation can run it
@@ -229,8 +233,34 @@ pub struct Situation {
     /// Distance from the front bumper to a point the vehicle must stop before (a red or yellow
     /// light's stop line, the end of a lane it may not continue on); `None` if there is none.
     pub stop_distance: Option<Metres>,
+    /// A stop line the vehicle is committed to cross before a deadline: a yellow light it could
+    /// not stop for at its decel (SUMO's rule), which turns red after `time`. `None` if none.
+    pub pass_by: Option<PassPoint>,
     /// What the vehicle type and the road allow.
     pub limits: VehicleLimits,
+}
+
+/// A line to cross in time ([`Situation::pass_by`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PassPoint {
+    /// Distance from the front bumper to the line (m, ≥ 0).
+    pub distance: Metres,
+    /// Time left before the light turns red (s, > 0): the line must be behind the vehicle at the
+    /// end of the last simulation step that ends by then.
+    pub time: Seconds,
+}
+
+/// The least acceleration, held from now, that puts the front bumper across a line `distance`
+/// ahead within the `steps` Euler steps of `dt` left (v' = v + a·dt, x' = x + v'·dt, so k steps
+/// cover k·v·dt + a·dt²·k(k+1)/2); ≤ 0 when the current speed already makes it; +inf when no
+/// step is left.
+pub fn clearing_accel(distance: f64, v: f64, steps: u32, dt: f64) -> f64 {
+    if steps == 0 {
+        return f64::INFINITY;
+    }
+    let k = f64::from(steps);
+    // A centimetre beyond the line, so that "at the line" is not taken for "across it".
+    (distance + 0.01 - k * v * dt) / (dt * dt * k * (k + 1.0) / 2.0)
 }
 
 /// The nearest thing ahead to stop behind: bumper gap, its speed, the deceleration it brakes with.
@@ -414,6 +444,17 @@ pub fn decide(
     let mut a = (weight * model + (1.0 - weight) * fallback)
         .min(lim.accel.get())
         .max(-decel);
+    // Committed to cross a yellow light's line: at least the acceleration that crosses it before
+    // red, where the vehicle can (within its accel; the allowed speed and the safe speed behind
+    // a leader below still bind). A model that drives slower than SUMO's would otherwise be
+    // caught by the red in the middle of its commitment.
+    if let Some(p) = situation.pass_by {
+        let steps = (p.time.get() / dt + 1e-6).floor().max(0.0) as u32;
+        let need = clearing_accel(p.distance.get(), v, steps, dt);
+        if need > a && need.is_finite() {
+            a = need.min(lim.accel.get());
+        }
+    }
     let chosen = a;
     // The road and the vehicle type: never above the allowed speed (slowing to it at ≤ decel).
     a = a.min(((lim.allowed_speed.get() - v) / dt).max(-decel));
@@ -481,6 +522,7 @@ mod tests {
             has_leader,
             leader_decel: MetresPerSecondSquared(2.0),
             stop_distance: None,
+            pass_by: None,
             limits: VehicleLimits::PAPER_CAR,
         }
     }
@@ -617,6 +659,49 @@ mod tests {
         let v_next = 6.0 + dec.accel.get() * 0.5;
         // Room 3 m: v' ≤ (−1 + √(1 + 48))/2 = 3.
         assert!(v_next <= 3.0 + 1e-9, "{v_next}");
+    }
+
+    /// Committed on yellow 32 m before the line at 11.7 m/s with 2.5 s of yellow left (5 steps
+    /// of 0.5 s): at the model's steady speed it would be caught by the red 2.7 m short (as seen in
+    /// the arterial); with the floor it crosses in time, within accel, and a leader still binds.
+    #[test]
+    fn committed_on_yellow_crosses_before_red() {
+        let pass = PassPoint {
+            distance: Metres(32.0),
+            time: Seconds(2.5),
+        };
+        // A leader 30 m ahead at the vehicle's own speed (inside the domain: the model drives).
+        let run = |pass_by: Option<PassPoint>| {
+            let (mut v, mut x) = (11.7, 0.0);
+            for k in 0..5 {
+                let mut s = situation(v, v, 30.0 + 4.7, true);
+                s.limits.allowed_speed = MetresPerSecond(13.89);
+                s.pass_by = pass_by.map(|p| PassPoint {
+                    distance: Metres(p.distance.get() - x),
+                    time: Seconds(p.time.get() - 0.5 * f64::from(k)),
+                });
+                // The model wants to hold its speed.
+                let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
+                assert!(dec.accel.get() <= 1.4 + 1e-12);
+                v = (v + dec.accel.get() * 0.5).max(0.0);
+                x += v * 0.5;
+                assert!(v <= 13.89 + 1e-9);
+            }
+            x
+        };
+        assert!(run(None) < 32.0, "without the floor it stays short");
+        assert!(run(Some(pass)) > 32.0, "with the floor it crosses");
+        // Exact for a constant acceleration over whole steps.
+        let a = clearing_accel(10.0, 4.0, 2, 0.5);
+        let x = (4.0 + a * 0.5) * 0.5 + (4.0 + 2.0 * a * 0.5) * 0.5;
+        assert!((x - 10.01).abs() < 1e-12, "{x}");
+        assert!(clearing_accel(1.0, 10.0, 1, 0.5) < 0.0);
+        assert_eq!(clearing_accel(1.0, 10.0, 0, 0.5), f64::INFINITY);
+        // A leader 3 m ahead at the same speed: the safe speed wins over the floor.
+        let mut s = situation(11.7, 11.7, 3.0 + 4.7, true);
+        s.pass_by = Some(pass);
+        let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
+        assert!(dec.accel.get() < 0.0, "{dec:?}");
     }
 
     #[test]

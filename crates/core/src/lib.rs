@@ -51,8 +51,8 @@ pub mod rng;
 pub mod units;
 
 pub use drive::{
-    DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, OperatingDomain, Situation, VehicleLimits,
-    same_dt,
+    DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, OperatingDomain, PassPoint, Situation,
+    VehicleLimits, same_dt,
 };
 pub use ensemble::{Ensemble, EnsembleError};
 pub use generate::{GenerateError, GenerationOptions, generate};

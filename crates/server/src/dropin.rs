@@ -3,13 +3,13 @@
 
 use crate::pb::StepRequest;
 use platoon_core::{
-    FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared, Seconds, Situation,
+    FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared, PassPoint, Seconds, Situation,
     VehicleLimits,
 };
 use tonic::Status;
 
 /// The drop-in arrays, by name, with the rule each value must meet.
-fn columns(req: &StepRequest) -> [(&'static str, &[f64], Rule); 8] {
+fn columns(req: &StepRequest) -> [(&'static str, &[f64], Rule); 10] {
     [
         ("allowed_speed_mps", &req.allowed_speed_mps, Rule::Positive),
         ("max_accel_mps2", &req.max_accel_mps2, Rule::Positive),
@@ -27,12 +27,19 @@ fn columns(req: &StepRequest) -> [(&'static str, &[f64], Rule); 8] {
             &req.stop_distance_m,
             Rule::NonNegativeOrInf,
         ),
+        (
+            "pass_distance_m",
+            &req.pass_distance_m,
+            Rule::NonNegativeOrInf,
+        ),
+        ("pass_time_s", &req.pass_time_s, Rule::PositiveOrInf),
     ]
 }
 
 #[derive(Clone, Copy)]
 enum Rule {
     Positive,
+    PositiveOrInf,
     NonNegative,
     NonNegativeOrInf,
 }
@@ -41,6 +48,7 @@ impl Rule {
     fn ok(self, x: f64) -> bool {
         match self {
             Rule::Positive => x.is_finite() && x > 0.0,
+            Rule::PositiveOrInf => x == f64::INFINITY || (x.is_finite() && x > 0.0),
             Rule::NonNegative => x.is_finite() && x >= 0.0,
             Rule::NonNegativeOrInf => x == f64::INFINITY || (x.is_finite() && x >= 0.0),
         }
@@ -48,6 +56,7 @@ impl Rule {
     fn need(self) -> &'static str {
         match self {
             Rule::Positive => "finite and > 0",
+            Rule::PositiveOrInf => "> 0, or +inf for none",
             Rule::NonNegative => "finite and ≥ 0",
             Rule::NonNegativeOrInf => "≥ 0, or +inf for none",
         }
@@ -118,6 +127,13 @@ pub(crate) fn situation(
         stop_distance: at(&req.stop_distance_m, i)
             .filter(|d| d.is_finite())
             .map(Metres),
+        pass_by: match (at(&req.pass_distance_m, i), at(&req.pass_time_s, i)) {
+            (Some(d), Some(t)) if d.is_finite() && t.is_finite() => Some(PassPoint {
+                distance: Metres(d),
+                time: Seconds(t),
+            }),
+            _ => None,
+        },
         limits,
     }
 }
@@ -184,5 +200,44 @@ mod tests {
         };
         let e = validate(&req, 1).unwrap_err();
         assert!(e.message().contains("below decel"), "{}", e.message());
+        let req = StepRequest {
+            pass_distance_m: vec![12.0, f64::INFINITY],
+            pass_time_s: vec![0.0, f64::INFINITY],
+            ..Default::default()
+        };
+        let e = validate(&req, 2).unwrap_err();
+        assert!(
+            e.message().contains("pass_time_s[0] = 0"),
+            "{}",
+            e.message()
+        );
+    }
+
+    /// The pass point reaches the situation only where both values are finite.
+    #[test]
+    fn pass_point_needs_distance_and_time() {
+        let req = StepRequest {
+            pass_distance_m: vec![12.0, f64::INFINITY, 5.0],
+            pass_time_s: vec![2.5, 3.0, f64::INFINITY],
+            ..Default::default()
+        };
+        assert!(validate(&req, 3).is_ok());
+        let input = FollowerInput {
+            speed: MetresPerSecond(10.0),
+            leader_speed: MetresPerSecond(10.0),
+            spacing: Metres(30.0),
+            leader_length: Metres(4.7),
+        };
+        let p: Vec<_> = (0..3)
+            .map(|i| situation(&req, i, input, true).pass_by)
+            .collect();
+        assert_eq!(
+            p[0],
+            Some(PassPoint {
+                distance: Metres(12.0),
+                time: Seconds(2.5)
+            })
+        );
+        assert_eq!((p[1], p[2]), (None, None));
     }
 }

@@ -664,6 +664,8 @@ fn same_inputs(a: &StepRequest, b: &StepRequest) -> bool {
         && bits(&a.time_headway_s).eq(bits(&b.time_headway_s))
         && bits(&a.leader_decel_mps2).eq(bits(&b.leader_decel_mps2))
         && bits(&a.stop_distance_m).eq(bits(&b.stop_distance_m))
+        && bits(&a.pass_distance_m).eq(bits(&b.pass_distance_m))
+        && bits(&a.pass_time_s).eq(bits(&b.pass_time_s))
 }
 
 #[cfg(test)]
