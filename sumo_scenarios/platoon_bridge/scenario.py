@@ -53,6 +53,12 @@ STOP_BELOW = 0.1    # m/s: a vehicle counts as stopped below this speed …
 MOVING_ABOVE = 1.0  # … after having moved faster than this since its last stop
 LOGGED_EVENTS = 10  # emergency brakings written to stderr per run (all are counted)
 SPEED_TOLERANCE = 1e-3  # m/s above the allowed speed before a step counts as a violation
+MINOR_LINKS = set("ms=")  # SUMO link states that must yield: minor, stop sign, all-way stop
+IMPATIENCE_S = 180.0  # s of waiting after which a yielding vehicle is fully impatient (SUMO's
+                      # --time-to-impatience default)
+PRIORITY_LINKS = set("M")  # ... and the one that has priority over them (unsignalised major link)
+YIELD_GAP_S = 1.0     # s kept between a driven vehicle on a minor link and a priority foe (SUMO's
+                      # jmTimegapMinor default)
 RED = set("rRu")    # SUMO's signal states that forbid passing (u = red-yellow)
 YELLOW = set("yY")
 FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "teleport", "min-gap")
@@ -221,6 +227,124 @@ def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lan
     return stop, nxt, pass_d, pass_t
 
 
+def _time_to(s: float, v: float, a: float, vmax: float) -> float:
+    """Seconds to cover ``s`` m from speed ``v``, accelerating at ``a`` up to ``vmax``."""
+    if s <= 0.0:
+        return 0.0
+    vmax = max(vmax, v, 0.1)
+    if a <= 0.0:
+        return s / max(v, 0.1)
+    t_up = (vmax - v) / a
+    s_up = v * t_up + 0.5 * a * t_up * t_up
+    if s <= s_up:
+        return (-v + math.sqrt(v * v + 2.0 * a * s)) / a
+    return t_up + (s - s_up) / vmax
+
+
+class _RightOfWay:
+    """Right of way at junctions without traffic lights, for driven vehicles.
+
+    SUMO's own check is off for them (speed mode 0), so the bridge does what SUMO's junction
+    model does: no driven vehicle enters a junction while a conflicting internal lane is
+    occupied, and one on a minor link enters only if no foe with priority (the
+    vehicles on the foe lanes SUMO names for its connection, ``lane.getFoes``, and any vehicle
+    already on a conflicting junction-internal lane) arrives at the junction before this vehicle
+    has crossed it plus ``YIELD_GAP_S``; otherwise the junction's entry is a stop point. Arrival
+    and crossing times assume the vehicle accelerates at its accel up to its allowed speed and
+    the foes keep their speed. Only lanes with a minor link cost anything; stop signs (``s``) and
+    all-way stops (``=``) are treated as yield signs."""
+
+    def __init__(self, E, L, edges):
+        self.L = L
+        self.links: dict[str, dict[str, tuple[str, str, float]]] = {}
+        for e in edges:
+            for i in range(E.getLaneNumber(e)):
+                lane = f"{e}_{i}"
+                m = {to: (via, state, length)
+                     for (to, _prio, _open, _foe, via, state, _dir, length) in L.getLinks(lane)}
+                if any(state in MINOR_LINKS or state in PRIORITY_LINKS
+                       for (_, state, _) in m.values()):
+                    self.links[lane] = m
+        self.foes: dict[tuple[str, str], tuple[tuple[str, ...], tuple[str, ...]]] = {}
+        self.next_lane: dict[tuple[str, str], str | None] = {}
+        self.seen: dict[str, list[tuple[float, float, float]]] = {}
+        self.wait: dict[str, float] = {}
+        self.step = None
+
+    def _vehicles(self, V, lane: str, now: float) -> list[tuple[float, float, float]]:
+        """(distance to the lane's end, speed, decel) of the vehicles on ``lane``, once a step."""
+        if self.step != now:
+            self.seen.clear()
+            self.step = now
+        got = self.seen.get(lane)
+        if got is None:
+            n = self.L.getLength(lane)
+            got = self.seen[lane] = [(n - V.getLanePosition(f), V.getSpeed(f), V.getDecel(f))
+                                     for f in self.L.getLastStepVehicleIDs(lane)]
+        return got
+
+    def stop(self, V, vid: str, lane: str, pos: float, lane_len: float, v: float,
+             allowed: float, lim: tuple, now: float, dt: float) -> float:
+        """The distance to the junction's entry if the vehicle must wait there, else inf."""
+        links = self.links.get(lane)
+        if links is None:
+            return math.inf
+        # Waiting time as SUMO counts it: time spent below 0.1 m/s, reset when it moves.
+        self.wait[vid] = self.wait.get(vid, 0.0) + dt if v < 0.1 else 0.0
+        accel, decel, _, mingap, _, length = lim
+        d = lane_len - pos
+        if d > v * v / (2.0 * decel) + 3.0 * v + mingap + 20.0:
+            return math.inf   # not yet within reach of its braking distance
+        key = (vid, lane)
+        nxt = self.next_lane.get(key, "")
+        if nxt == "":
+            nxt = None
+            for b in V.getBestLanes(vid):
+                if b[0] == lane and len(b[5]) > 1:
+                    nxt = b[5][1]
+            self.next_lane[key] = nxt
+        link = links.get(nxt) if nxt else None
+        if link is None or (link[1] not in MINOR_LINKS and link[1] not in PRIORITY_LINKS):
+            return math.inf
+        via, state, link_len = link
+        fk = (lane, nxt)
+        foes = self.foes.get(fk)
+        if foes is None:
+            inside = set(self.L.getInternalFoes(via)) if via else set()
+            # Only foes with priority over this link: a foe lane counts when one of its links
+            # through a conflicting internal lane is a major one.
+            approach = tuple(sorted(
+                f for f in set(self.L.getFoes(lane, nxt))
+                if any(v_f in inside and st in PRIORITY_LINKS
+                       for (_t, _p, _o, _h, v_f, st, _d, _l) in self.L.getLinks(f))))
+            foes = self.foes[fk] = (approach, tuple(sorted(inside)))
+        approach, inside = foes
+        # Never into a junction where a conflicting path is taken (priority or not: SUMO's
+        # vehicles do not drive into a foe inside the junction either).
+        if any(self.L.getLastStepVehicleNumber(f) > 0 for f in inside):
+            return max(0.0, d)
+        if state in PRIORITY_LINKS:
+            return math.inf
+        # SUMO's impatience: the longer a vehicle has waited, the more it counts on a priority
+        # foe that can still stop braking for it (up to the foe's full decel after
+        # IMPATIENCE_S of waiting), so that a dense major stream does not block it forever.
+        w = self.wait.get(vid, 0.0)
+        impatience = min(1.0, w / IMPATIENCE_S)
+        t_arr = _time_to(d, v, accel, allowed)
+        t_leave = _time_to(d + link_len + length, v, accel, allowed)
+        for f in approach:
+            for df, vf, bf in self._vehicles(V, f, now):
+                if vf < 0.1:
+                    continue   # standing: it will not be at the junction before it moves
+                if impatience > 0.0 and vf * vf / (2.0 * impatience * bf) < df - 1.0:
+                    continue   # it can stop before the junction, braking at impatience × decel
+                tf = df / vf
+                tf_leave = (df + link_len + 5.0) / vf
+                if tf < t_leave + YIELD_GAP_S and tf_leave > t_arr - YIELD_GAP_S:
+                    return max(0.0, d)
+        return math.inf
+
+
 def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
     """Where each edge starts along the network, and the loop's length, when the network's edges
     form one closed loop (a ring road: each edge leads to exactly one edge, and following them
@@ -303,6 +427,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     with sumo.guard("network"):
         has_tls = TL.getIDCount() > 0
         edges = [e for e in E.getIDList() if not e.startswith(":")]
+        row = _RightOfWay(E, L, edges) if session is not None else None
+        if row is not None and not row.links:
+            row = None
     # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
     # call per vehicle and step; take the cheaper one for this network.
     per_edge = len(edges) <= 200
@@ -437,6 +564,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 stop, tls, pass_d, pass_t = _stop_distance(V, vid, v, lim, lane, pos,
                                                            lane_length(lane), committed, dt,
                                                            has_tls, now, next_switch)
+                if row is not None and vid in ctrl_set:
+                    stop = min(stop, row.stop(V, vid, lane, pos, lane_length(lane), v, allowed,
+                                              lim, now, dt))
                 res.observed_steps += 1
                 over = v - allowed
                 if over > SPEED_TOLERANCE:

@@ -49,6 +49,15 @@ class Scenarios(unittest.TestCase):
         self.assertEqual(s["driven_vehicles"], 0)
         self.assertEqual(s["collisions"], 0)
 
+    def test_unsignalised_crossing_yields(self):
+        # Every car driven, no traffic light: SUMO's own right-of-way check is off for driven
+        # vehicles, the bridge's must keep them apart inside the junction (checked there).
+        s = self.run_scenario("crossing", "--end", "300")
+        self.assertEqual(s["driven_vehicles"], s["departed"])
+        self.assertGreater(s["arrived"], 50)
+        self.assertEqual(s["collisions"], 0, s["collision_events"])
+        self.assertFalse(s["closed_loop"])
+
     def test_closed_loops_from_the_network(self):
         from platoon_bridge.scenario import _loop_offsets
         from platoon_bridge.sim import Sumo
