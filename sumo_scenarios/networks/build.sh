@@ -9,3 +9,4 @@ netconvert --no-turnarounds -n onramp.nod.xml -e onramp.edg.xml -x onramp.con.xm
 netconvert --no-turnarounds -n lanedrop.nod.xml -e lanedrop.edg.xml -x lanedrop.con.xml -o lanedrop.net.xml --no-warnings
 netconvert --no-turnarounds --tls.cycle.time 60 -n arterial.nod.xml -e arterial.edg.xml -o arterial.net.xml --no-warnings
 netconvert --no-turnarounds -n crossing.nod.xml -e crossing.edg.xml -o crossing.net.xml --no-warnings
+netconvert --no-turnarounds -n speedzone.nod.xml -e speedzone.edg.xml -o speedzone.net.xml --no-warnings

@@ -345,6 +345,65 @@ class _RightOfWay:
         return math.inf
 
 
+class _LimitsAhead:
+    """The speed limits of the lanes just ahead, for driven vehicles: SUMO's own vehicles slow
+    down *before* a lower limit (a speed-limit sign, a turn's internal lane), while
+    `getAllowedSpeed` tells only the current lane's. For each lane ahead on the route within
+    braking reach (the junction's internal lane, then the next lane), the speed from which the
+    vehicle can still slow at its decel to that lane's allowed speed (limit × speedFactor,
+    ≤ maxSpeed) by the time it gets there; the server receives the lowest as the allowed speed."""
+
+    def __init__(self, V, L):
+        self.V, self.L = V, L
+        self.limit: dict[str, float] = {}
+        self.ahead: dict[tuple[str, str], list[tuple[float, str]]] = {}
+        self.vehicle: dict[str, tuple[float, float]] = {}
+
+    def _limit(self, lane: str) -> float:
+        x = self.limit.get(lane)
+        if x is None:
+            x = self.limit[lane] = self.L.getMaxSpeed(lane)
+        return x
+
+    def cap(self, vid: str, lane: str, pos: float, lane_len: float, v: float, decel: float,
+            dt: float, allowed: float) -> float:
+        d = lane_len - pos
+        if d > v * v / (2.0 * decel) + 3.0 * v * dt + 10.0:
+            return allowed
+        key = (vid, lane)
+        ahead = self.ahead.get(key)
+        if ahead is None and lane.startswith(":"):
+            # Inside a junction: its internal lane leads to exactly one lane.
+            links = self.L.getLinks(lane)
+            ahead = self.ahead[key] = [(0.0, links[0][0])] if links else []
+        if ahead is None:
+            ahead = []
+            nxt = None
+            for b in self.V.getBestLanes(vid):
+                if b[0] == lane and len(b[5]) > 1:
+                    nxt = b[5][1]
+            if nxt:
+                for (to, _p, _o, _h, via, _s, _d, length) in self.L.getLinks(lane):
+                    if to == nxt:
+                        ahead = [(0.0, via), (length, nxt)] if via else [(0.0, nxt)]
+                        break
+            self.ahead[key] = ahead
+        if not ahead:
+            return allowed
+        f = self.vehicle.get(vid)
+        if f is None:
+            f = self.vehicle[vid] = (self.V.getSpeedFactor(vid), self.V.getMaxSpeed(vid))
+        factor, vmax = f
+        cap = allowed
+        for extra, ln in ahead:
+            lim = min(vmax, self._limit(ln) * factor)
+            if lim < cap:
+                # Two steps of margin: the server slows to the allowed speed at ≤ decel per step.
+                room = max(0.0, d + extra - 2.0 * v * dt)
+                cap = min(cap, math.sqrt(lim * lim + 2.0 * decel * room))
+        return cap
+
+
 def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
     """Where each edge starts along the network, and the loop's length, when the network's edges
     form one closed loop (a ring road: each edge leads to exactly one edge, and following them
@@ -430,6 +489,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         row = _RightOfWay(E, L, edges) if session is not None else None
         if row is not None and not row.links:
             row = None
+        ahead_limits = _LimitsAhead(V, L) if session is not None else None
     # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
     # call per vehicle and step; take the cheaper one for this network.
     per_edge = len(edges) <= 200
@@ -630,7 +690,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     lv = ls if ls is not None else V.getSpeed(lid)
                 else:
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
-                rows.append((idmap.get(vid), v, lv, sp, ll, has, max(allowed, 1e-3), accel, decel,
+                cap = ahead_limits.cap(vid, lane, pos, lane_length(lane), v, decel, dt, allowed)
+                rows.append((idmap.get(vid), v, lv, sp, ll, has, max(cap, 1e-3), accel, decel,
                              edecel, mingap, tau, ldecel, stop, pass_d, pass_t))
                 names.append(vid)
                 res.driven_speed_sum += v

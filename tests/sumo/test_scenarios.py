@@ -58,6 +58,16 @@ class Scenarios(unittest.TestCase):
         self.assertEqual(s["collisions"], 0, s["collision_events"])
         self.assertFalse(s["closed_loop"])
 
+    def test_speed_limits_ahead(self):
+        # A 30 m/s road dropping to 16.67 m/s, then a right turn (its internal lane ~7 m/s):
+        # getAllowedSpeed tells only the current lane's limit; the learned cars must slow before
+        # each lower one, as SUMO's do, and never drive above the lane's limit.
+        s = self.run_scenario("speedzone", "--end", "300")
+        self.assertGreater(s["driven_vehicles"], 50)
+        self.assertGreater(s["arrived"], 20)
+        self.assertEqual(s["speed_limit_violations"], 0)
+        self.assertEqual(s["collisions"], 0, s["collision_events"])
+
     def test_closed_loops_from_the_network(self):
         from platoon_bridge.scenario import _loop_offsets
         from platoon_bridge.sim import Sumo
