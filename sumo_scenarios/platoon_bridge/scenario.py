@@ -189,7 +189,7 @@ def _can_stop(v: float, dist: float, decel: float, min_gap: float, dt: float) ->
 
 def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lane_len: float,
                    committed: set, dt: float, has_tls: bool = True, now: float = 0.0,
-                   next_switch=None) -> tuple[float, tuple | None, float, float]:
+                   next_switch=None, upcoming=None) -> tuple[float, tuple | None, float, float]:
     """The nearest point ahead the vehicle must stop before (inf if none), the next traffic
     light as (tls id, link index, distance, state) for the red-light check, and the line the
     vehicle is committed to cross with the time left before red (inf, inf if none).
@@ -206,6 +206,10 @@ def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lan
     nxt = tuple(tls[0]) if tls else None
     if nxt is not None and nxt[2] < LOOKAHEAD:
         dist, state = nxt[2], nxt[3]
+        if upcoming is not None:
+            # SUMO switches a light at the start of the step it is due in: a switch due now
+            # already governs the coming step, which is the one being decided.
+            state = upcoming(nxt[0], nxt[1], state)
         key = (vid, nxt[0], nxt[1])
         if state in YELLOW and key not in committed and not _can_stop(v, dist, decel, mingap, dt):
             committed.add(key)
@@ -482,6 +486,32 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         if t is None:
             t = switch_at[tls_id] = TL.getNextSwitch(tls_id)
         return t
+
+    logics: dict[tuple[str, str], tuple] = {}
+
+    def upcoming(tls_id: str, link: int, state: str) -> str:
+        """The state of ``link`` during the coming step: the next phase's where the light
+        switches at its start (static programs: the phase after the current one, or the first
+        of its ``next``); else ``state``."""
+        if next_switch(tls_id) > now + 1e-6:
+            return state
+        prog = TL.getProgram(tls_id)
+        key = (tls_id, prog)
+        phases = logics.get(key)
+        if phases is None:
+            phases = ()
+            for lg in TL.getAllProgramLogics(tls_id):
+                if lg.programID == prog:
+                    phases = tuple((ph.state, tuple(ph.next)) for ph in lg.phases)
+            logics[key] = phases
+        if not phases:
+            return state
+        i = TL.getPhase(tls_id)
+        if not 0 <= i < len(phases):
+            return state
+        nxt_i = phases[i][1][0] if phases[i][1] else (i + 1) % len(phases)
+        nxt_state = phases[nxt_i][0] if 0 <= nxt_i < len(phases) else ""
+        return nxt_state[link] if 0 <= link < len(nxt_state) else state
     E = sumo.t.edge
     with sumo.guard("network"):
         has_tls = TL.getIDCount() > 0
@@ -621,9 +651,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 allowed = get_allowed(vid)
                 lead = get_leader(vid, LOOKAHEAD)
                 lane, pos = get_lane(vid), get_pos(vid)
-                stop, tls, pass_d, pass_t = _stop_distance(V, vid, v, lim, lane, pos,
-                                                           lane_length(lane), committed, dt,
-                                                           has_tls, now, next_switch)
+                stop, tls, pass_d, pass_t = _stop_distance(
+                    V, vid, v, lim, lane, pos, lane_length(lane), committed, dt, has_tls, now,
+                    next_switch, upcoming if drive and vid in ctrl_set else None)
                 if row is not None and vid in ctrl_set:
                     stop = min(stop, row.stop(V, vid, lane, pos, lane_length(lane), v, allowed,
                                               lim, now, dt))

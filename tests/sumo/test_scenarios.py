@@ -9,7 +9,7 @@ from pathlib import Path
 import sys
 import unittest
 
-from support import binary, run_bridge, tmpdir
+from support import REPO, binary, run_bridge, tmpdir
 
 from platoon_bridge.server import LocalServer
 
@@ -107,6 +107,23 @@ class Scenarios(unittest.TestCase):
         self.assertEqual(s["red_light_violations"], 0, s["red_light_events"])
         self.assertLessEqual(s["free_flow_speed_mps"], 13.89 + 1e-3)
         self.assertGreater(s["safety_interventions"], 0)  # the red lights made it stop
+
+    def test_traffic_lights_at_one_second_steps(self):
+        # At 1 s steps a light that switches at the start of a step governs that whole step: the
+        # bridge must decide on the coming phase, not the one it just read (else cars caught at
+        # the yellow's start a step late crossed the first instant of red: 6 in this run).
+        src = REPO / "sumo_scenarios" / "scenarios" / "arterial"
+        cfg = (src / "arterial.sumocfg").read_text()
+        cfg = cfg.replace('value="../../networks/', f'value="{src.parents[1]}/networks/')
+        cfg = cfg.replace('value="arterial.rou.xml"', f'value="{src}/arterial.rou.xml"')
+        cfg = cfg.replace('<step-length value="0.5"/>', '<step-length value="1.0"/>')
+        self.assertIn('<step-length value="1.0"/>', cfg)
+        path = tmpdir("arterial-1s") / "arterial_1s.sumocfg"
+        path.write_text(cfg)
+        s = self.run_scenario(str(path), "--fail-on", "collision,speed-limit,red-light")
+        self.assertEqual(s["dt_s"], 1.0)
+        self.assertGreater(s["driven_vehicles"], 200)
+        self.assertEqual(s["red_light_violations"], 0, s["red_light_events"])
 
     def test_any_step_length(self):
         for config in ("ring_dt01", "ring_dt1"):
