@@ -187,9 +187,42 @@ def _can_stop(v: float, dist: float, decel: float, min_gap: float, dt: float) ->
     return v_safe >= v - decel * dt - 1e-9
 
 
+class _Route:
+    """What ``getBestLanes`` says of a driven or observed vehicle's way on its lane, read once per
+    vehicle and lane (it changes with the lane; a reroute is seen from the next lane on): the
+    next lane of its route, how far it can drive from this lane's start without changing lanes,
+    and how far the best lane reaches. Shared by the lane-end stop point, the right of way and
+    the limits ahead, so that each vehicle costs one call per lane it drives on."""
+
+    def __init__(self, V):
+        self.V = V
+        self.cache: dict[tuple[str, str], tuple[str | None, float | None, float]] = {}
+        self.lanes: dict[str, list[str]] = {}
+
+    def on(self, vid: str, lane: str) -> tuple[str | None, float | None, float]:
+        key = (vid, lane)
+        got = self.cache.get(key)
+        if got is None:
+            nxt, here, reach = None, None, 0.0
+            for b in self.V.getBestLanes(vid):
+                reach = max(reach, b[1])
+                if b[0] == lane:
+                    here = b[1]
+                    if len(b[5]) > 1:
+                        nxt = b[5][1]
+            got = self.cache[key] = (nxt, here, reach)
+            self.lanes.setdefault(vid, []).append(lane)
+        return got
+
+    def forget(self, vid: str) -> None:
+        for lane in self.lanes.pop(vid, ()):
+            self.cache.pop((vid, lane), None)
+
+
 def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lane_len: float,
                    committed: set, dt: float, has_tls: bool = True, now: float = 0.0,
-                   next_switch=None, upcoming=None) -> tuple[float, tuple | None, float, float]:
+                   next_switch=None, upcoming=None,
+                   route: _Route | None = None) -> tuple[float, tuple | None, float, float]:
     """The nearest point ahead the vehicle must stop before (inf if none), the next traffic
     light as (tls id, link index, distance, state) for the red-light check, and the line the
     vehicle is committed to cross with the time left before red (inf, inf if none).
@@ -222,12 +255,9 @@ def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lan
             # on the coming step, so the time left may be 0 (no step left to cross in).
             pass_d, pass_t = dist, max(next_switch(nxt[0]) - now, 1e-3)
     if lane_len - pos < LOOKAHEAD and not lane.startswith(":"):
-        best = V.getBestLanes(vid)
-        here = [b for b in best if b[0] == lane]
-        if here:
-            reach = max(b[1] for b in best)
-            if here[0][1] < reach - 1e-6:   # this lane ends before the best lane does
-                stop = min(stop, max(0.0, here[0][1] - pos))
+        _, here, reach = (route or _Route(V)).on(vid, lane)
+        if here is not None and here < reach - 1e-6:   # this lane ends before the best one does
+            stop = min(stop, max(0.0, here - pos))
     return stop, nxt, pass_d, pass_t
 
 
@@ -258,8 +288,8 @@ class _RightOfWay:
     the foes keep their speed. Only lanes with a minor link cost anything; stop signs (``s``) and
     all-way stops (``=``) are treated as yield signs."""
 
-    def __init__(self, E, L, edges):
-        self.L = L
+    def __init__(self, E, L, edges, route: _Route):
+        self.L, self.route = L, route
         self.links: dict[str, dict[str, tuple[str, str, float]]] = {}
         for e in edges:
             for i in range(E.getLaneNumber(e)):
@@ -270,7 +300,6 @@ class _RightOfWay:
                        for (_, state, _) in m.values()):
                     self.links[lane] = m
         self.foes: dict[tuple[str, str], tuple[tuple[str, ...], tuple[str, ...]]] = {}
-        self.next_lane: dict[tuple[str, str], str | None] = {}
         self.seen: dict[str, list[tuple[float, float, float]]] = {}
         self.wait: dict[str, float] = {}
         self.step = None
@@ -299,14 +328,7 @@ class _RightOfWay:
         d = lane_len - pos
         if d > v * v / (2.0 * decel) + 3.0 * v + mingap + 20.0:
             return math.inf   # not yet within reach of its braking distance
-        key = (vid, lane)
-        nxt = self.next_lane.get(key, "")
-        if nxt == "":
-            nxt = None
-            for b in V.getBestLanes(vid):
-                if b[0] == lane and len(b[5]) > 1:
-                    nxt = b[5][1]
-            self.next_lane[key] = nxt
+        nxt = self.route.on(vid, lane)[0]
         link = links.get(nxt) if nxt else None
         if link is None or (link[1] not in MINOR_LINKS and link[1] not in PRIORITY_LINKS):
             return math.inf
@@ -348,6 +370,9 @@ class _RightOfWay:
                     return max(0.0, d)
         return math.inf
 
+    def forget(self, vid: str) -> None:
+        self.wait.pop(vid, None)
+
 
 class _LimitsAhead:
     """The speed limits of the lanes just ahead, for driven vehicles: SUMO's own vehicles slow
@@ -357,10 +382,10 @@ class _LimitsAhead:
     vehicle can still slow at its decel to that lane's allowed speed (limit × speedFactor,
     ≤ maxSpeed) by the time it gets there; the server receives the lowest as the allowed speed."""
 
-    def __init__(self, V, L):
-        self.V, self.L = V, L
+    def __init__(self, V, L, route: _Route):
+        self.V, self.L, self.route = V, L, route
         self.limit: dict[str, float] = {}
-        self.ahead: dict[tuple[str, str], list[tuple[float, str]]] = {}
+        self.ahead: dict[tuple[str, str | None], list[tuple[float, str]]] = {}
         self.vehicle: dict[str, tuple[float, float]] = {}
 
     def _limit(self, lane: str) -> float:
@@ -374,19 +399,16 @@ class _LimitsAhead:
         d = lane_len - pos
         if d > v * v / (2.0 * decel) + 3.0 * v * dt + 10.0:
             return allowed
-        key = (vid, lane)
+        # Inside a junction its internal lane leads to exactly one lane; elsewhere the route says.
+        nxt = None if lane.startswith(":") else self.route.on(vid, lane)[0]
+        key = (lane, nxt)
         ahead = self.ahead.get(key)
-        if ahead is None and lane.startswith(":"):
-            # Inside a junction: its internal lane leads to exactly one lane.
-            links = self.L.getLinks(lane)
-            ahead = self.ahead[key] = [(0.0, links[0][0])] if links else []
         if ahead is None:
             ahead = []
-            nxt = None
-            for b in self.V.getBestLanes(vid):
-                if b[0] == lane and len(b[5]) > 1:
-                    nxt = b[5][1]
-            if nxt:
+            if lane.startswith(":"):
+                links = self.L.getLinks(lane)
+                ahead = [(0.0, links[0][0])] if links else []
+            elif nxt:
                 for (to, _p, _o, _h, via, _s, _d, length) in self.L.getLinks(lane):
                     if to == nxt:
                         ahead = [(0.0, via), (length, nxt)] if via else [(0.0, nxt)]
@@ -406,6 +428,9 @@ class _LimitsAhead:
                 room = max(0.0, d + extra - 2.0 * v * dt)
                 cap = min(cap, math.sqrt(lim * lim + 2.0 * decel * room))
         return cap
+
+    def forget(self, vid: str) -> None:
+        self.vehicle.pop(vid, None)
 
 
 def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
@@ -516,10 +541,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     with sumo.guard("network"):
         has_tls = TL.getIDCount() > 0
         edges = [e for e in E.getIDList() if not e.startswith(":")]
-        row = _RightOfWay(E, L, edges) if session is not None else None
+        route = _Route(V)
+        row = _RightOfWay(E, L, edges, route) if session is not None else None
         if row is not None and not row.links:
             row = None
-        ahead_limits = _LimitsAhead(V, L) if session is not None else None
+        ahead_limits = _LimitsAhead(V, L, route) if session is not None else None
     # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
     # call per vehicle and step; take the cheaper one for this network.
     per_edge = len(edges) <= 200
@@ -580,6 +606,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     watched.append(vid)
                     watched_set.add(vid)
             for vid in gone:
+                route.forget(vid)
+                if row is not None:
+                    row.forget(vid)
+                if ahead_limits is not None:
+                    ahead_limits.forget(vid)
                 lim_of.pop(vid, None)
                 last_speed.pop(vid, None)
                 last_tls.pop(vid, None)
@@ -653,7 +684,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 lane, pos = get_lane(vid), get_pos(vid)
                 stop, tls, pass_d, pass_t = _stop_distance(
                     V, vid, v, lim, lane, pos, lane_length(lane), committed, dt, has_tls, now,
-                    next_switch, upcoming if drive and vid in ctrl_set else None)
+                    next_switch, upcoming if drive and vid in ctrl_set else None, route)
                 if row is not None and vid in ctrl_set:
                     stop = min(stop, row.stop(V, vid, lane, pos, lane_length(lane), v, allowed,
                                               lim, now, dt))
