@@ -62,11 +62,6 @@ impl Ensemble {
             members,
         })
     }
-
-    /// The members, in order.
-    pub fn members(&self) -> &[Box<dyn CarFollowingModel>] {
-        &self.members
-    }
 }
 
 impl CarFollowingModel for Ensemble {

@@ -262,7 +262,7 @@ impl Fast {
 // (tested), which keeps a recorded run reproducible from one server to another. The price,
 // measured: `mul_add` in `tanh_approx` made the AVX2 step 5 % faster (149 against 157 µs for
 // 1000 vehicles, Zen 3) and would have given other answers than the SSE2 machines. What made
-// the AVX2 clone pay (1.56× → 1.7× the baseline at 1000 vehicles) is two row groups in flight
+// the AVX2 clone pay (1.56× → 1.6–1.7× the baseline at 1000 vehicles, over several runs) is two row groups in flight
 // in `gate_rows` (`G = 2`): with one, its four 8-lane add chains are latency-bound.
 
 /// The fast step through the chosen kernel, raw `f32` inputs and outputs.

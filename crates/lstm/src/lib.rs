@@ -46,7 +46,7 @@
 //! branch-free rational approximation of [`activation`] (absolute error < 1e-6). All of it
 //! auto-vectorises with the default target (no `RUSTFLAGS`, no `unsafe`), and is compiled a
 //! second time for AVX2+FMA, which [`Kernel::Dispatched`] picks at run time where the CPU has
-//! it (1.7× the SSE2 [`Kernel::Baseline`] at 1000 vehicles); both kernels run the same IEEE
+//! it (1.6× the SSE2 [`Kernel::Baseline`] at 1000 vehicles, `platoon bench inference`); both kernels run the same IEEE
 //! operations in the same order, so their answers are bit-identical. A batch of at least
 //! 2 × [`PARALLEL_MIN_CHUNK`] vehicles is split across [`LstmModel::threads`] threads (set by
 //! [`THREADS_ENV`]), whole blocks of 8 per thread, with answers bit-identical to one thread's.

@@ -58,14 +58,14 @@ impl Kernel {
 /// `min(threads, n / PARALLEL_MIN_CHUNK)` threads, so a batch is split only from
 /// `2 · PARALLEL_MIN_CHUNK` = 2048 vehicles.
 ///
-/// Why 1024, measured on a 2-core AMD EPYC (Zen 3) VM: one thread steps a vehicle in 157 ns
-/// (AVX2 kernel, `platoon bench inference`), and starting and joining a scoped thread costs
-/// 26 µs at best, about 40 µs typically. Two threads on N vehicles should then take
-/// N · 157 ns / 2 + 26–40 µs: even with one thread near N = 400, 1.5× faster from about 1200,
-/// 1.7× from about 2000, 1.9× at 10 000. Below 2048 the gain is not worth the risk on a busy
-/// machine, where a thread that has to wait for a core costs up to milliseconds (with both
-/// cores taken by other work, 2 threads measured 0.9× one thread at 4096–10 000 vehicles and
-/// several times slower at 512–2048).
+/// Why 1024: one thread steps a vehicle in about 160–190 ns (AVX2 kernel, `platoon bench
+/// inference`, 2-core AMD EPYC VM) and starting and joining a scoped thread costs 26–65 µs, so
+/// two threads could pay from about a thousand vehicles each. Measured on that VM, idle, they
+/// did not: 1.18× at 2048, 0.82× at 4096, 0.98–1.02× at 10 000 vehicles (`platoon bench
+/// inference --ns 2048,4096,10000 --threads 2`), because a thread woken on an idle vCPU there
+/// runs slowly for milliseconds (a spinning helper thread measured 1.99× from 2 ms of work).
+/// On machines whose cores wake fast it should pay (not measured here); set [`THREADS_ENV`] to 1
+/// where it does not.
 pub const PARALLEL_MIN_CHUNK: usize = 1024;
 
 /// The default cap on [`LstmModel::threads`] when [`THREADS_ENV`] is not set.
