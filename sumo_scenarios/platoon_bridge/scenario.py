@@ -19,14 +19,17 @@ reads and sends:
 
 Driven vehicles get speed mode 0, because SUMO's safe-speed check *is* the vType's own
 car-following model (with an IDM vType, speed mode 31 caps every answer at IDM's): the server's
-layer takes its place. Right of way at junctions without traffic lights is not modelled (see
-README). SUMO keeps their lane changing. The user's configuration stands: the step length (any:
-the model decides at its own dt), the collision action, teleports, warnings.
+layer takes its place, with right of way at junctions without lights (``_RightOfWay``) and the
+limits ahead (``_LimitsAhead``). SUMO keeps their lane changing, and the speed advice of its lane-change model reaches them
+as a lower allowed speed: no overtaking on the right above 60 km/h (``_NoOvertakingRight``), making
+room for a vehicle that must merge (``_Merging``). The user's configuration stands: the step
+length (any: the model decides at its own dt), the collision action, teleports, warnings.
 
 Every run measures, for the vehicles of the driven vTypes (also in a ``--sumo-only`` run, where SUMO
 drives them, so that the two compare): collisions, speed-limit violations, red-light violations,
 the minimum bumper gap, decelerations beyond the vType's decel (emergency brakings), the
-free-flow speed (speed samples without a leader within FREE_GAP m and no red light ahead), the
+free-flow speed (speed samples without a leader within FREE_GAP m, no red light or lane end to
+stop at, and no junction within FREE_GAP m that the vehicle must yield at), the
 flow per edge and the mean speed.
 """
 
@@ -86,6 +89,20 @@ def _cfg_value(cfg: Path, key: str) -> str | None:
     for el in root.iter(key):
         return el.get("value")
     return None
+
+
+def _lefthand(cfg: Path) -> bool:
+    """Whether the configuration's network drives on the left (``<net lefthand="true">``);
+    False when the network cannot be read here (SUMO reports that itself)."""
+    net = _cfg_value(cfg, "net-file")
+    if not net:
+        return False
+    try:
+        for _, el in ET.iterparse(cfg.parent / net, events=("start",)):
+            return el.get("lefthand", "false").lower() == "true"
+    except (OSError, ET.ParseError):
+        return False
+    return False
 
 
 def step_length(cfg: Path) -> float:
@@ -305,14 +322,16 @@ class _RightOfWay:
         self.step = None
 
     def _vehicles(self, V, lane: str, now: float) -> list[tuple[float, float, float]]:
-        """(distance to the lane's end, speed, decel) of the vehicles on ``lane``, once a step."""
+        """(distance to the lane's end, speed, decel, length) of the vehicles on ``lane``, read
+        once a step."""
         if self.step != now:
             self.seen.clear()
             self.step = now
         got = self.seen.get(lane)
         if got is None:
             n = self.L.getLength(lane)
-            got = self.seen[lane] = [(n - V.getLanePosition(f), V.getSpeed(f), V.getDecel(f))
+            got = self.seen[lane] = [(n - V.getLanePosition(f), V.getSpeed(f), V.getDecel(f),
+                                      V.getLength(f))
                                      for f in self.L.getLastStepVehicleIDs(lane)]
         return got
 
@@ -345,10 +364,17 @@ class _RightOfWay:
                        for (_t, _p, _o, _h, v_f, st, _d, _l) in self.L.getLinks(f))))
             foes = self.foes[fk] = (approach, tuple(sorted(inside)))
         approach, inside = foes
-        # Never into a junction where a conflicting path is taken (priority or not: SUMO's
-        # vehicles do not drive into a foe inside the junction either).
-        if any(self.L.getLastStepVehicleNumber(f) > 0 for f in inside):
-            return max(0.0, d)
+        t_arr = _time_to(d, v, accel, allowed)
+        # Never into a junction while a conflicting path in it is taken (priority or not: SUMO's
+        # vehicles do not drive into a foe inside the junction either): a vehicle on a
+        # conflicting internal lane blocks the entry unless it has left that lane (its back
+        # included, at its speed) YIELD_GAP_S before this vehicle arrives.
+        for f in inside:
+            if self.L.getLastStepVehicleNumber(f) == 0:
+                continue
+            for df, vf, _bf, lf in self._vehicles(V, f, now):
+                if (df + lf) / max(vf, 0.1) + YIELD_GAP_S > t_arr:
+                    return max(0.0, d)
         if state in PRIORITY_LINKS:
             return math.inf
         # SUMO's impatience: the longer a vehicle has waited, the more it counts on a priority
@@ -356,10 +382,9 @@ class _RightOfWay:
         # IMPATIENCE_S of waiting), so that a dense major stream does not block it forever.
         w = self.wait.get(vid, 0.0)
         impatience = min(1.0, w / IMPATIENCE_S)
-        t_arr = _time_to(d, v, accel, allowed)
         t_leave = _time_to(d + link_len + length, v, accel, allowed)
         for f in approach:
-            for df, vf, bf in self._vehicles(V, f, now):
+            for df, vf, bf, _lf in self._vehicles(V, f, now):
                 if vf < 0.1:
                     continue   # standing: it will not be at the junction before it moves
                 if impatience > 0.0 and vf * vf / (2.0 * impatience * bf) < df - 1.0:
@@ -369,6 +394,17 @@ class _RightOfWay:
                 if tf < t_leave + YIELD_GAP_S and tf_leave > t_arr - YIELD_GAP_S:
                     return max(0.0, d)
         return math.inf
+
+    def minor_ahead(self, vid: str, lane: str, d: float) -> bool:
+        """Whether the vehicle's route crosses a junction on a link that must yield (``ms=``)
+        at the end of ``lane``, ``d`` m ahead, within FREE_GAP: such a vehicle is not in free
+        flow (it may slow for foes), whoever drives it."""
+        links = self.links.get(lane)
+        if links is None or d > FREE_GAP:
+            return False
+        nxt = self.route.on(vid, lane)[0]
+        link = links.get(nxt) if nxt else None
+        return link is not None and link[1] in MINOR_LINKS
 
     def forget(self, vid: str) -> None:
         self.wait.pop(vid, None)
@@ -431,6 +467,107 @@ class _LimitsAhead:
 
     def forget(self, vid: str) -> None:
         self.vehicle.pop(vid, None)
+
+
+class _NoOvertakingRight:
+    """SUMO's rule against overtaking on the right, for driven vehicles.
+
+    SUMO's lane-change models (LC2013, SL2015) keep a vehicle that is not in congested traffic
+    (speed ≥ 60 km/h) from passing a slower vehicle on the lane to its left: its lane-change
+    model asks for ``vSafe`` = the vType's follow speed behind that neighbour (``vehicle.
+    getFollowSpeed``), or, where that would brake harder than decel, no less than
+    ``max(v - decel·dt, v_neighbour - 10 km/h)``; never below the neighbour's speed. Speed mode 0
+    and ``setSpeed`` override that advice, so the bridge sends it to the server as a lower allowed
+    speed (binding, reached at ≤ decel). Without it learned cars overtake on the right, which
+    SUMO's own cars do not: in the shipped lane drop they ran 2–4 m/s faster than SUMO's cars on
+    the right lanes. Not applied to vTypes that allow it (``lcOvertakeRight`` > 0), to emergency
+    vehicles, or on left-hand networks (where the rule mirrors; not modelled)."""
+
+    CONGESTED = 60.0 / 3.6   # m/s: SUMO's MSVehicle::congested() threshold
+    HELP_OVERTAKE = 10.0 / 3.6
+
+    def __init__(self, V, T, L, E):
+        self.V, self.T, self.L, self.E = V, T, L, E
+        self.exempt: dict[str, bool] = {}
+        self.has_left: dict[str, bool] = {}
+
+    def _exempt(self, tid: str) -> bool:
+        x = self.exempt.get(tid)
+        if x is None:
+            p = self.T.getParameter(tid, "laneChangeModel.lcOvertakeRight")
+            try:
+                allowed = float(p) > 0.0 if p else False
+            except ValueError:
+                allowed = False
+            x = self.exempt[tid] = allowed or self.T.getVehicleClass(tid) == "emergency"
+        return x
+
+    def _has_left(self, lane: str) -> bool:
+        x = self.has_left.get(lane)
+        if x is None:
+            edge, _, idx = lane.rpartition("_")
+            try:
+                x = int(idx) + 1 < self.E.getLaneNumber(edge)
+            except (ValueError, Exception):
+                x = False
+            self.has_left[lane] = x
+        return x
+
+    def cap(self, vid: str, tid: str, lane: str, v: float, decel: float, dt: float,
+            speeds: dict, types: "_Types", type_of: dict) -> float:
+        if v < self.CONGESTED or lane.startswith(":") or not self._has_left(lane) \
+                or self._exempt(tid):
+            return math.inf
+        cap = math.inf
+        for nid, gap in self.V.getLeftLeaders(vid):
+            nv = speeds.get(nid)
+            if nv is None:
+                nv = self.V.getSpeed(nid)
+            if nv >= v:
+                continue
+            ndecel = types.get(type_of.get(nid) or self.V.getTypeID(nid))[1]
+            follow = self.V.getFollowSpeed(vid, v, gap, nv, ndecel, nid)
+            floor = v - decel * dt
+            safe = follow if follow >= floor else max(floor, nv - self.HELP_OVERTAKE)
+            cap = min(cap, max(safe, nv))
+        return cap
+
+
+class _Merging:
+    """SUMO's lane-change cooperation, for driven vehicles that a merging vehicle needs.
+
+    A vehicle that must change lanes to follow its route (a lane drop, an on-ramp, a turn lane;
+    SUMO's ``LCA_STRATEGIC``, shown by its blinker) asks the follower on the target lane to make
+    room (LC2013's ``informFollower``): SUMO slows that follower so that the merger fits in ahead of
+    it. ``setSpeed`` overrides that advice, so for each driven vehicle that is such a follower this
+    step the bridge sends SUMO's own planned speed (``getSpeedWithoutTraCI``: the vType's
+    car-following model with the lane-change advice applied) as a lower allowed speed, reached at
+    ≤ decel. The merger itself keeps its driven speed (capping it the same way made merging worse:
+    in the shipped speed zone 396 stops against 77 without cooperation and 0 for SUMO's cars).
+    Measured on the shipped lane drop: mean speed of all vehicles 20.0 m/s without, 25.2 m/s with
+    it (SUMO's own cars: 25.7 m/s); cars waiting at the lane's end disappear.
+
+    Cost: one ``getSignals`` per vehicle and step, plus, for each blinking vehicle, one
+    ``getLaneChangeState`` and one ``getNeighbors``."""
+
+    LCA_STRATEGIC = 8  # libsumo.constants.LCA_STRATEGIC
+
+    def __init__(self, V):
+        self.V = V
+
+    def see(self, vid: str, driven: set[str], helpers: set[str]) -> None:
+        """Adds to ``helpers`` the driven vehicles that vehicle ``vid`` (any vType) needs as a
+        merging vehicle this step."""
+        sig = self.V.getSignals(vid) & 3   # bit 0: right blinker, bit 1: left blinker
+        if not sig:
+            return
+        right = bool(sig & 1)
+        if not self.V.getLaneChangeState(vid, -1 if right else 1)[0] & self.LCA_STRATEGIC:
+            return
+        # getNeighbors mode: bit 0 = right side, bit 1 = leaders (0: followers).
+        for fid, _gap in self.V.getNeighbors(vid, 1 if right else 0):
+            if fid in driven:
+                helpers.add(fid)
 
 
 def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
@@ -542,10 +679,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         has_tls = TL.getIDCount() > 0
         edges = [e for e in E.getIDList() if not e.startswith(":")]
         route = _Route(V)
-        row = _RightOfWay(E, L, edges, route) if session is not None else None
-        if row is not None and not row.links:
+        # Built for SUMO-only runs too: the free-flow measure asks it which links yield.
+        row = _RightOfWay(E, L, edges, route)
+        if not row.links:
             row = None
         ahead_limits = _LimitsAhead(V, L, route) if session is not None else None
+        merging = _Merging(V) if session is not None else None
+        keep_right = (_NoOvertakingRight(V, T, L, E)
+                      if session is not None and not _lefthand(cfg) else None)
     # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
     # call per vehicle and step; take the cheaper one for this network.
     per_edge = len(edges) <= 200
@@ -644,8 +785,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     on_edge[e] = now_on
             ids = V.getIDList()
             speeds = {}
+            lc_help: set[str] = set()
             for vid in ids:
                 v = speeds[vid] = V.getSpeed(vid)
+                if merging is not None and not sumo_driven:
+                    merging.see(vid, ctrl_set, lc_help)
                 res.vehicle_steps += 1
                 res.speed_sum += v
                 if v > MOVING_ABOVE:
@@ -685,7 +829,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 stop, tls, pass_d, pass_t = _stop_distance(
                     V, vid, v, lim, lane, pos, lane_length(lane), committed, dt, has_tls, now,
                     next_switch, upcoming if drive and vid in ctrl_set else None, route)
-                if row is not None and vid in ctrl_set:
+                seen_stop = stop   # what the free-flow measure sees, in either kind of run
+                if row is not None and drive and vid in ctrl_set:
                     stop = min(stop, row.stop(V, vid, lane, pos, lane_length(lane), v, allowed,
                                               lim, now, dt))
                 res.observed_steps += 1
@@ -733,7 +878,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     bumper = gap + mingap
                     if bumper < res.min_gap:
                         res.min_gap = bumper
-                if (not has or lead[1] + mingap > FREE_GAP) and stop == math.inf:
+                if (not has or lead[1] + mingap > FREE_GAP) and seen_stop == math.inf and not (
+                        row is not None and row.minor_ahead(vid, lane, lane_length(lane) - pos)):
                     res.free_steps += 1
                     res.free_speed_sum += v
                 if not drive or vid not in ctrl_set:
@@ -752,6 +898,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 else:
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
                 cap = ahead_limits.cap(vid, lane, pos, lane_length(lane), v, decel, dt, allowed)
+                if vid in lc_help:
+                    # SUMO's planned speed, lane-change advice included (see _Merging).
+                    cap = min(cap, max(V.getSpeedWithoutTraCI(vid), 0.0))
+                if keep_right is not None:
+                    cap = min(cap, keep_right.cap(vid, type_of[vid], lane, v, decel, dt, speeds,
+                                                  vtype_params, type_of))
                 rows.append((idmap.get(vid), v, lv, sp, ll, has, max(cap, 1e-3), accel, decel,
                              edecel, mingap, tau, ldecel, stop, pass_d, pass_t))
                 names.append(vid)

@@ -1,11 +1,11 @@
 """``suite``: every shipped scenario twice — the marked vTypes driven by the server (drop-in) and
-by SUMO's own model — with the traffic measures side by side and the drop-in checks:
+by SUMO's own model — with the traffic measures side by side and the drop-in checks, all of
+them hard (exit 1 when any fails: the CI gate):
 
-- hard (exit 1 when any fails, the CI gate): no collision, no vehicle-step above the allowed
-  speed, no red light passed;
-- reported: minimum bumper gap ≥ 0.5 m, teleports no more than SUMO's, free-flow speed within 5 %
-  of SUMO's, and on the rings stop-and-go waves (mean per-step speed standard deviation over the
-  vehicles > 0.5 m/s, as in Sugiyama et al.'s 22-car experiment).
+- no collision, no vehicle-step above the allowed speed, no red light passed;
+- minimum bumper gap ≥ 0.5 m, teleports no more than SUMO's, free-flow speed within 5 % of
+  SUMO's on the same road, and on the rings stop-and-go waves (mean per-step speed standard
+  deviation over the vehicles > 0.5 m/s, as in Sugiyama et al.'s 22-car experiment).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from . import scenario
 from .errors import EXIT_OK, EXIT_REGRESSION, UsageError
 from .output import write_atomically
 
-HARD = ("collision", "speed-limit", "red-light")
+SAFETY = ("collision", "speed-limit", "red-light")
 WAVE_STD = 0.5       # m/s
 FREE_FLOW_TOL = 0.05
 MIN_GAP = 0.5        # m
@@ -26,7 +26,7 @@ MIN_GAP = 0.5        # m
 def checks(learned: dict, sumo: dict, name: str) -> list[tuple[str, bool, str]]:
     """(check, passed, detail) for one scenario's learned run against its SUMO run."""
     out = [(c, not scenario.failures(learned, [c]), "; ".join(scenario.failures(learned, [c])))
-           for c in HARD]
+           for c in SAFETY]
     g = learned["min_bumper_gap_m"]
     out.append(("min-gap", g is None or g >= MIN_GAP, "-" if g is None else f"{g:.2f} m"))
     out.append(("teleports", learned["teleports"] <= sumo["teleports"],
@@ -74,13 +74,13 @@ def run(a, open_session) -> int:
             hard_failures.append(f"{name}: the server drove no vehicle")
         cs = checks(learned, sumo, name)
         for c, ok, detail in cs:
-            if c in HARD and not ok:
-                hard_failures.append(f"{name}: {detail}")
+            if not ok:
+                hard_failures.append(f"{name}: {c}: {detail}")
         results[name] = {"learned": learned, "sumo": sumo,
                          "checks": [{"check": c, "passed": ok, "detail": d} for c, ok, d in cs]}
         rows.append(_row(name, f"learned ({learned['model']})", learned))
         rows.append(_row(name, "SUMO (vType's model)", sumo))
-        verdict = ", ".join(f"{c} {'ok' if ok else 'FAILED'}" + (f" ({d})" if d and c not in HARD else "")
+        verdict = ", ".join(f"{c} {'ok' if ok else 'FAILED'}" + (f" ({d})" if d and c not in SAFETY else "")
                             for c, ok, d in cs)
         rows.append(f"| {name} | checks | {verdict} |||||||||||")
     head = ("| scenario | driver | mean speed m/s | free-flow speed m/s | max flow veh/h | speed sd "

@@ -68,6 +68,52 @@ class Scenarios(unittest.TestCase):
         self.assertEqual(s["speed_limit_violations"], 0)
         self.assertEqual(s["collisions"], 0, s["collision_events"])
 
+    def test_no_overtaking_on_the_right(self):
+        # A slow SUMO vehicle (20 m/s) on the left lane, driven cars at 30 m/s behind it on the
+        # lane to its right, none of them changing lanes: SUMO's cars stay behind it (its
+        # lane-change model forbids passing on the right above 60 km/h), and so must the driven
+        # ones (setSpeed overrides that advice; the bridge sends it to the server).
+        nets = REPO / "sumo_scenarios" / "networks"
+        d = tmpdir("keep-right")
+        (d / "keepright.rou.xml").write_text("""<routes>
+    <vType id="slow" length="4.7" minGap="2.0" maxSpeed="20" accel="1.4" decel="2.0" sigma="0"
+           lcKeepRight="0" lcSpeedGain="0" lcStrategic="-1"/>
+    <vType id="car" length="4.7" minGap="2.0" carFollowModel="IDM" accel="1.4" decel="2.0"
+           tau="1.5" maxSpeed="30" speedDev="0" lcKeepRight="0" lcSpeedGain="0" lcStrategic="-1">
+        <param key="platoon.driven" value="true"/>
+    </vType>
+    <route id="r" edges="up down"/>
+    <vehicle id="slow" type="slow" route="r" depart="0" departLane="2" departSpeed="20"/>
+    <flow id="cars" type="car" route="r" begin="4" end="40" period="6" departLane="1"
+          departSpeed="30"/>
+</routes>
+""")
+        (d / "keepright.sumocfg").write_text(f"""<configuration>
+    <input><net-file value="{nets}/lanedrop.net.xml"/><route-files value="keepright.rou.xml"/></input>
+    <time><begin value="0"/><end value="200"/><step-length value="0.5"/></time>
+</configuration>
+""")
+        cfg = str(d / "keepright.sumocfg")
+        learned = self.run_scenario(cfg, "--fail-on", "collision,speed-limit")
+        sumo = self.run_scenario(cfg, "--sumo-only")
+        self.assertEqual(learned["driven_vehicles"], 6)
+        # Both kinds of car drive about the slow vehicle's speed, not their own 30 m/s.
+        self.assertLess(sumo["free_flow_speed_mps"], 24.0)
+        self.assertLess(learned["free_flow_speed_mps"], 24.0)
+        self.assertLess(abs(learned["free_flow_speed_mps"] - sumo["free_flow_speed_mps"]),
+                        0.05 * sumo["free_flow_speed_mps"])
+
+    def test_merging_vehicles_get_room(self):
+        # The lane drop: a third of the traffic must leave the ending lane. SUMO's lane-change
+        # model asks the follower on the target lane to make room; for driven followers the
+        # bridge passes that on (without it the driven cars queued at the lane's end: mean speed
+        # 20.0 against SUMO's 25.7 m/s over 600 s).
+        learned = self.run_scenario("lanedrop", "--end", "400", "--fail-on", "collision")
+        sumo = self.run_scenario("lanedrop", "--end", "400", "--sumo-only")
+        self.assertGreater(learned["driven_vehicles"], 200)
+        self.assertGreater(learned["mean_speed_mps"], 0.93 * sumo["mean_speed_mps"])
+        self.assertLessEqual(learned["teleports"], sumo["teleports"])
+
     def test_closed_loops_from_the_network(self):
         from platoon_bridge.scenario import _loop_offsets
         from platoon_bridge.sim import Sumo
