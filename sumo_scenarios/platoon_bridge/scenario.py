@@ -60,6 +60,9 @@ MINOR_LINKS = set("ms=")  # SUMO link states that must yield: minor, stop sign, 
 IMPATIENCE_S = 180.0  # s of waiting after which a yielding vehicle is fully impatient (SUMO's
                       # --time-to-impatience default)
 PRIORITY_LINKS = set("M")  # ... and the one that has priority over them (unsignalised major link)
+FOE_VISIBILITY_M = 4.5  # m before a minor link's stop line from which its foes are seen (SUMO's
+                        # default connection visibility for unprioritised links)
+HALT_LINKS = set("s=")  # link states that need a halt before entering: stop sign, all-way stop
 YIELD_GAP_S = 1.0     # s kept between a driven vehicle on a minor link and a priority foe (SUMO's
                       # jmTimegapMinor default)
 RED = set("rRu")    # SUMO's signal states that forbid passing (u = red-yellow)
@@ -292,6 +295,34 @@ def _time_to(s: float, v: float, a: float, vmax: float) -> float:
     return t_up + (s - s_up) / vmax
 
 
+def _crossing(a, b) -> tuple[float, float] | None:
+    """The first point where polyline ``a`` crosses polyline ``b`` (lists of (x, y)), as the
+    distances along ``a`` and along ``b``; None if they do not cross (a common end, as in a merge
+    into one lane, or a common start, as in a diverge, does not count)."""
+    sa = 0.0
+    for i in range(len(a) - 1):
+        (ax, ay), (bx, by) = a[i], a[i + 1]
+        dax, day = bx - ax, by - ay
+        la = math.hypot(dax, day)
+        sb = 0.0
+        for j in range(len(b) - 1):
+            (cx, cy), (ex, ey) = b[j], b[j + 1]
+            dbx, dby = ex - cx, ey - cy
+            lb = math.hypot(dbx, dby)
+            den = dax * dby - day * dbx
+            if abs(den) > 1e-9:
+                u = ((cx - ax) * dby - (cy - ay) * dbx) / den
+                w = ((cx - ax) * day - (cy - ay) * dax) / den
+                eps = 1e-6
+                ends = (i == len(a) - 2 and u > 1 - eps) and (j == len(b) - 2 and w > 1 - eps)
+                starts = (i == 0 and u < eps) and (j == 0 and w < eps)
+                if -eps <= u <= 1 + eps and -eps <= w <= 1 + eps and not ends and not starts:
+                    return sa + max(0.0, min(1.0, u)) * la, sb + max(0.0, min(1.0, w)) * lb
+            sb += lb
+        sa += la
+    return None
+
+
 class _RightOfWay:
     """Right of way at junctions without traffic lights, for driven vehicles.
 
@@ -317,20 +348,27 @@ class _RightOfWay:
                        for (_, state, _) in m.values()):
                     self.links[lane] = m
         self.foes: dict[tuple[str, str], tuple[tuple[str, ...], tuple[str, ...]]] = {}
-        self.seen: dict[str, list[tuple[float, float, float]]] = {}
+        self.seen: dict[str, list[tuple[str, float, float, float, float]]] = {}
+        self.lengths: dict[str, float] = {}
+        self.limits: dict[str, float] = {}
+        self.accels: dict[str, float] = {}
+        self.vias: dict[str, dict[str, str]] = {}
+        self.targets: dict[str, str] = {}
+        self.conflicts: dict[tuple[str, str], tuple[tuple[float, float], tuple[float, float]]] = {}
         self.wait: dict[str, float] = {}
+        self.halted: dict[str, str] = {}  # vehicle → the lane at whose end it last halted
         self.step = None
 
-    def _vehicles(self, V, lane: str, now: float) -> list[tuple[float, float, float]]:
-        """(distance to the lane's end, speed, decel, length) of the vehicles on ``lane``, read
-        once a step."""
+    def _vehicles(self, V, lane: str, now: float) -> list[tuple[str, float, float, float, float]]:
+        """(id, distance to the lane's end, speed, decel, length) of the vehicles on ``lane``,
+        read once a step."""
         if self.step != now:
             self.seen.clear()
             self.step = now
         got = self.seen.get(lane)
         if got is None:
             n = self.L.getLength(lane)
-            got = self.seen[lane] = [(n - V.getLanePosition(f), V.getSpeed(f), V.getDecel(f),
+            got = self.seen[lane] = [(f, n - V.getLanePosition(f), V.getSpeed(f), V.getDecel(f),
                                       V.getLength(f))
                                      for f in self.L.getLastStepVehicleIDs(lane)]
         return got
@@ -364,36 +402,139 @@ class _RightOfWay:
                        for (_t, _p, _o, _h, v_f, st, _d, _l) in self.L.getLinks(f))))
             foes = self.foes[fk] = (approach, tuple(sorted(inside)))
         approach, inside = foes
-        t_arr = _time_to(d, v, accel, allowed)
+        # A vehicle that can no longer stop before the junction at its decel keeps going unless
+        # it would meet a foe in the conflict area outright: the safety gaps are for the choice
+        # to enter, not a reason to brake harder than decel (SUMO's drivers commit likewise).
+        gap = 0.0 if not _can_stop(v, d, decel, mingap, dt) else YIELD_GAP_S
+
+        def window(s_in: float, s_out: float) -> tuple[float, float]:
+            # When this vehicle's front reaches s_in and its back leaves s_out (metres into the
+            # junction), accelerating at accel up to the allowed speed.
+            return (_time_to(d + s_in, v, accel, allowed),
+                    _time_to(d + s_out + length, v, accel, allowed))
+
         # Never into a junction while a conflicting path in it is taken (priority or not: SUMO's
         # vehicles do not drive into a foe inside the junction either): a vehicle on a
-        # conflicting internal lane blocks the entry unless it has left that lane (its back
-        # included, at its speed) YIELD_GAP_S before this vehicle arrives.
+        # conflicting internal lane blocks this one until its back has left the conflict area,
+        # YIELD_GAP_S before this vehicle's front gets there. One standing short of the conflict
+        # area (waiting itself) does not.
         for f in inside:
             if self.L.getLastStepVehicleNumber(f) == 0:
                 continue
-            for df, vf, _bf, lf in self._vehicles(V, f, now):
-                if (df + lf) / max(vf, 0.1) + YIELD_GAP_S > t_arr:
+            (s_e, w_e), (s_f, w_f) = self._conflict(via, link_len, f)
+            t_in, _ = window(s_e - w_e, s_e + w_e)
+            n = self._length(f)
+            vmax_f = self._limit(f)
+            for fid, df, vf, _bf, lf in self._vehicles(V, f, now):
+                front = n - df
+                if front - lf > s_f + w_f:
+                    continue        # its back is past the conflict area
+                if vf < 0.1 and front < s_f - w_f:
+                    continue        # waiting before it
+                # It clears at its accel (it has entered: nothing in the junction holds it).
+                t_clear = _time_to(s_f + w_f + lf - front, vf, self._accel(V, fid), vmax_f)
+                if t_clear + gap > t_in:
                     return max(0.0, d)
         if state in PRIORITY_LINKS:
             return math.inf
+        # SUMO's approach to a link that must yield: slow enough to stop at the line until the
+        # foe lanes are in view (FOE_VISIBILITY_M before it), then go if the gaps allow; at a
+        # stop sign or all-way stop, only after a halt there.
+        if d > FOE_VISIBILITY_M and gap > 0.0:
+            return max(0.0, d)
+        if v < 0.1:
+            self.halted[vid] = lane
+        if state in HALT_LINKS and self.halted.get(vid) != lane:
+            return max(0.0, d)
         # SUMO's impatience: the longer a vehicle has waited, the more it counts on a priority
         # foe that can still stop braking for it (up to the foe's full decel after
         # IMPATIENCE_S of waiting), so that a dense major stream does not block it forever.
         w = self.wait.get(vid, 0.0)
         impatience = min(1.0, w / IMPATIENCE_S)
-        t_leave = _time_to(d + link_len + length, v, accel, allowed)
         for f in approach:
-            for df, vf, bf, _lf in self._vehicles(V, f, now):
+            for fid, df, vf, bf, lf in self._vehicles(V, f, now):
                 if vf < 0.1:
                     continue   # standing: it will not be at the junction before it moves
                 if impatience > 0.0 and vf * vf / (2.0 * impatience * bf) < df - 1.0:
                     continue   # it can stop before the junction, braking at impatience × decel
-                tf = df / vf
-                tf_leave = (df + link_len + 5.0) / vf
-                if tf < t_leave + YIELD_GAP_S and tf_leave > t_arr - YIELD_GAP_S:
+                # The foe's own way through the junction (its route), if it conflicts.
+                f_nxt = self.route.on(fid, f)[0]
+                f_via = self._via(f, f_nxt)
+                if f_via is not None and f_via not in inside:
+                    continue
+                if f_via is None:   # route unknown here: the whole junction, on either side
+                    (s_e, w_e), (s_f, w_f) = (link_len / 2, link_len / 2), (link_len / 2,
+                                                                              link_len / 2 + 5.0)
+                    merge = False
+                else:
+                    (s_e, w_e), (s_f, w_f) = self._conflict(via, link_len, f_via)
+                    merge = self._target(f_via) == nxt
+                t_in, t_out = window(s_e - w_e, s_e + w_e)
+                tf_in = (df + s_f - w_f) / vf
+                tf_out = (df + s_f + w_f + lf) / vf
+                # SUMO's MSLink::blockedByFoe: the foe must arrive YIELD_GAP_S after this vehicle
+                # has left, or have left before it arrives (by YIELD_GAP_S too where both go to
+                # the same lane: the one behind must not run into the other).
+                behind = gap if merge else 0.0
+                if tf_in < t_out + gap and tf_out + behind > t_in:
                     return max(0.0, d)
         return math.inf
+
+    def _limit(self, lane: str) -> float:
+        x = self.limits.get(lane)
+        if x is None:
+            x = self.limits[lane] = self.L.getMaxSpeed(lane)
+        return x
+
+    def _accel(self, V, vid: str) -> float:
+        x = self.accels.get(vid)
+        if x is None:
+            x = self.accels[vid] = V.getAccel(vid)
+        return x
+
+    def _length(self, lane: str) -> float:
+        n = self.lengths.get(lane)
+        if n is None:
+            n = self.lengths[lane] = self.L.getLength(lane)
+        return n
+
+    def _via(self, lane: str, nxt: str | None) -> str | None:
+        """The internal lane from ``lane`` to ``nxt`` (None if unknown)."""
+        if not nxt:
+            return None
+        m = self.vias.get(lane)
+        if m is None:
+            m = self.vias[lane] = {to: via for (to, _p, _o, _h, via, _s, _d, _l)
+                                   in self.L.getLinks(lane)}
+        return m.get(nxt) or None
+
+    def _target(self, via: str) -> str | None:
+        t = self.targets.get(via)
+        if t is None:
+            links = self.L.getLinks(via)
+            t = self.targets[via] = links[0][0] if links else ""
+        return t or None
+
+    def _conflict(self, via: str, link_len: float, foe_via: str
+                  ) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Where the paths of internal lanes ``via`` and ``foe_via`` cross, as (centre, half
+        length) of the conflict area along each, in metres from each internal lane's start:
+        the first crossing of their centre lines, half a foe lane's width (plus 0.5 m) either
+        side. Where the lines do not cross (a merge into the same lane, or a path that goes on
+        through a second internal lane), the whole of each path."""
+        key = (via, foe_via)
+        got = self.conflicts.get(key)
+        if got is None:
+            hit = _crossing(self.L.getShape(via), self.L.getShape(foe_via))
+            n_f = self._length(foe_via)
+            if hit is None:
+                got = ((link_len / 2, link_len / 2), (n_f / 2, n_f / 2))
+            else:
+                half_f = self.L.getWidth(foe_via) / 2 + 0.5
+                half_e = self.L.getWidth(via) / 2 + 0.5
+                got = ((hit[0], half_f), (hit[1], half_e))
+            self.conflicts[key] = got
+        return got
 
     def minor_ahead(self, vid: str, lane: str, d: float) -> bool:
         """Whether the vehicle's route crosses a junction on a link that must yield (``ms=``)
@@ -408,6 +549,8 @@ class _RightOfWay:
 
     def forget(self, vid: str) -> None:
         self.wait.pop(vid, None)
+        self.accels.pop(vid, None)
+        self.halted.pop(vid, None)
 
 
 class _LimitsAhead:
@@ -873,6 +1016,21 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 elif prev_tls is not None:
                     del last_tls[vid]
                 has = bool(lead and lead[0])
+                if has and not lane.startswith(":"):
+                    # getLeader also returns a vehicle crossing the junction ahead on a foe path
+                    # (SUMO's "link leader", at a gap that is not a bumper gap along this lane):
+                    # one on an internal lane closer than this lane's end can be nothing else. It
+                    # is not a leader to follow: where this vehicle must stop at the line anyway
+                    # (red, yield) it is ignored, else the line is a stop point while it is there.
+                    to_end = lane_length(lane) - pos
+                    if lead[1] + mingap < to_end < LOOKAHEAD:
+                        lid = lead[0]
+                        llen = (lim_of.get(lid) or vtype_params.get(
+                            type_of.get(lid) or V.getTypeID(lid)))[5]
+                        if lead[1] + mingap + llen < to_end and V.getLaneID(lid).startswith(":"):
+                            has = False
+                            if stop > to_end + 0.5:
+                                stop = max(0.0, to_end)
                 if has:
                     lid, gap = lead
                     bumper = gap + mingap

@@ -5,6 +5,7 @@ model — no collision, the allowed speed, red lights — on any step length."""
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 import sys
 import unittest
@@ -57,6 +58,54 @@ class Scenarios(unittest.TestCase):
         self.assertGreater(s["arrived"], 50)
         self.assertEqual(s["collisions"], 0, s["collision_events"])
         self.assertFalse(s["closed_loop"])
+        # Gaps judged at the conflict point, as SUMO's drivers do, and no harder braking than
+        # theirs: before, the minor road waited for a gap across the whole junction (mean speed
+        # 0.73 of SUMO's) and braked beyond decel twice as often.
+        sumo = self.run_scenario("crossing", "--end", "300", "--sumo-only")
+        self.assertGreater(s["mean_speed_mps"], 0.9 * sumo["mean_speed_mps"])
+        self.assertLessEqual(s["emergency_brakings"], sumo["emergency_brakings"])
+
+    def test_stop_signs_need_a_halt(self):
+        # One car alone on the minor road of the crossing: at a yield sign (the shipped net, link
+        # state "m") it slows to see the foe lanes and goes on without stopping; rebuilt with stop
+        # signs (netconvert priority_stop, link state "s") it halts at the line first, as SUMO's
+        # cars do.
+        nets = REPO / "sumo_scenarios" / "networks"
+        d = tmpdir("stop-signs")
+        nod = (nets / "crossing.nod.xml").read_text().replace('type="priority"',
+                                                              'type="priority_stop"')
+        self.assertIn("priority_stop", nod)
+        (d / "crossing.nod.xml").write_text(nod)
+        p = subprocess.run(["netconvert", "--no-turnarounds", "-n", str(d / "crossing.nod.xml"),
+                            "-e", str(nets / "crossing.edg.xml"), "-o", str(d / "stop.net.xml"),
+                            "--no-warnings"], capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn('state="s"', (d / "stop.net.xml").read_text())
+        (d / "one.rou.xml").write_text("""<routes>
+    <vType id="car" length="4.7" minGap="2.0" carFollowModel="IDM" accel="1.4" decel="2.0"
+           tau="1.5" maxSpeed="30" speedDev="0">
+        <param key="platoon.driven" value="true"/>
+    </vType>
+    <vehicle id="minor" type="car" depart="0" departSpeed="desired">
+        <route edges="sc cn"/>
+    </vehicle>
+</routes>
+""")
+        stops = {}
+        for name, net in (("yield", nets / "crossing.net.xml"), ("stop", d / "stop.net.xml")):
+            (d / f"{name}.sumocfg").write_text(f"""<configuration>
+    <input><net-file value="{net}"/><route-files value="one.rou.xml"/></input>
+    <time><begin value="0"/><end value="120"/><step-length value="0.5"/></time>
+</configuration>
+""")
+            for extra in ((), ("--sumo-only",)):
+                s = self.run_scenario(str(d / f"{name}.sumocfg"), "--fail-on", "collision",
+                                      *extra)
+                self.assertEqual(s["arrived"], 1)
+                stops[name, bool(extra)] = s["stops"]
+        self.assertEqual(stops["stop", True], 1)    # SUMO's car halts at the stop sign …
+        self.assertEqual(stops["stop", False], 1)   # … and so does the driven one
+        self.assertEqual(stops["yield", False], 0)  # at a yield sign with no foe it need not
 
     def test_speed_limits_ahead(self):
         # A 30 m/s road dropping to 16.67 m/s, then a right turn (its internal lane ~7 m/s):

@@ -23,6 +23,20 @@ class Units(unittest.TestCase):
         self.assertEqual(agg["mae_m"], (1.0 + 0.25) / 2)
         self.assertEqual(agg["mmaae_m"], (3 + 1) / 2)
 
+    def test_conflict_point_of_two_paths(self):
+        from platoon_bridge.scenario import _crossing
+        # A straight path west→east and one south→north through (5, 0): they cross 5 m into the
+        # first and 3 m into the second.
+        self.assertEqual(_crossing([(0, 0), (10, 0)], [(5, -3), (5, 7)]), (5.0, 3.0))
+        # Along a bent path: the crossing is found on its second segment.
+        got = _crossing([(0, 0), (4, 0), (4, 10)], [(0, 6), (10, 6)])
+        self.assertAlmostEqual(got[0], 10.0)
+        self.assertAlmostEqual(got[1], 4.0)
+        # Two paths into one lane (a merge) and two out of one lane (a diverge) do not cross.
+        self.assertIsNone(_crossing([(0, 0), (10, 0)], [(5, -5), (10, 0)]))
+        self.assertIsNone(_crossing([(0, 0), (10, 0)], [(0, 0), (5, 5)]))
+        self.assertIsNone(_crossing([(0, 0), (10, 0)], [(0, 2), (10, 2)]))
+
     def test_yellow_commitment_and_pass_point(self):
         # One vehicle facing light J at link 3, read through a stand-in for traci.vehicle (a
         # unit test of the stop-point rule alone; the scenario tests run it in SUMO).
