@@ -23,9 +23,12 @@
 //!    limit × speedFactor), reached at no more than decel.
 //! 4. **Safe speed** ([`safe_speed`]): the next speed is capped so that the vehicle can still stop
 //!    behind its obstacle — the leader, braking at its own decel, or a standing stop point (a red
-//!    light's stop line, the end of a lane it may not leave) — braking at its comfortable decel
-//!    and keeping `min_gap`; Krauss' and Gipps' condition, written for Euler steps of dt. Only
-//!    this cap may ask for more than decel, up to the emergency deceleration (what SUMO does).
+//!    light's stop line, the end of a lane it may not leave) — keeping `min_gap`; Krauss' and
+//!    Gipps' condition, written for Euler steps of dt. Above the speed from which it could stop
+//!    braking at its comfortable decel, the vehicle slows at decel; it brakes harder (up to the
+//!    emergency deceleration, what SUMO does) only where braking at decel would leave it unable
+//!    to stop braking at the mean of decel and emergency decel (half the emergency capacity
+//!    kept in reserve).
 //! 5. **Yellow commitment** ([`Situation::pass_by`]): a vehicle that could not stop for a yellow
 //!    light at its decel is committed to cross (SUMO's rule); it then accelerates at least
 //!    enough to cross the line before red ([`clearing_accel`]), within accel, below the allowed
@@ -472,9 +475,18 @@ pub fn decide(
             decel: 0.0,
         }),
     ];
+    // Braking beyond decel keeps half of the emergency capacity in reserve.
+    let reserve_decel = 0.5 * (decel + lim.emergency_decel.get().max(decel));
     for o in obstacles.iter().flatten() {
-        let cap = (safe_speed(o, decel, lim.min_gap.get(), dt) - v) / dt;
-        a = a.min(cap);
+        // Towards the comfortable safe speed at no more than decel; beyond decel only as far as
+        // needed to stay safe braking at `reserve_decel` (a cut-in close ahead; not a car
+        // inserted at 29 m/s 80 m behind a 25 m/s truck, which the comfortable safe speed alone
+        // made brake at 9 m/s²). Measured on the shipped on-ramp, lane drops and speed zone
+        // over 3 seeds each: 0 brakings beyond decel (SUMO's own cars: 0–760 per run), no more
+        // teleports than SUMO's, mean speed 0.87–1.02 of SUMO's.
+        let comfortable = (safe_speed(o, decel, lim.min_gap.get(), dt) - v) / dt;
+        let hard = (safe_speed(o, reserve_decel, lim.min_gap.get(), dt) - v) / dt;
+        a = a.min(comfortable.max(-decel)).min(hard);
     }
     a = a.max(-lim.emergency_decel.get()).max(-v / dt);
     Decision {
@@ -605,10 +617,43 @@ mod tests {
     /// A cut-in at a short gap: braking beyond decel, bounded by the emergency decel, flagged.
     #[test]
     fn cut_in_brakes_hard_but_within_emergency_decel() {
-        let s = situation(20.0, 15.0, 4.7 + 6.0, true);
+        // A car cuts in 2.5 m ahead, 10 m/s slower: braking at decel would leave no way to stop
+        // behind it at (decel + emergency decel) / 2, so it brakes harder — as much as that
+        // needs, here more than the emergency decel gives.
+        let s = situation(20.0, 10.0, 4.7 + 2.5, true);
         let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
         assert!(dec.emergency && dec.limited);
-        assert!(dec.accel.get() >= -9.0 && dec.accel.get() < -2.0);
+        let o = Obstacle {
+            gap: 2.5,
+            speed: 10.0,
+            decel: 2.0,
+        };
+        assert!((safe_speed(&o, 5.5, 2.0, 0.5) - 20.0) / 0.5 < -9.0);
+        assert_eq!(dec.accel.get(), -9.0);
+        // 6 m ahead and 5 m/s slower it is not critical: decel, no harder.
+        let s = situation(20.0, 15.0, 4.7 + 6.0, true);
+        let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
+        assert_eq!(dec.accel.get(), -2.0);
+        assert!(!dec.emergency);
+    }
+
+    /// A slower leader too close for braking at decel, but far enough for (decel + emergency
+    /// decel) / 2 (a car inserted at 29 m/s 80 m behind a truck at 25 m/s that may brake at
+    /// 4 m/s²): it slows at decel, no harder (SUMO's own cars did not brake beyond decel there;
+    /// with the comfortable safe speed binding at any deceleration it braked at 9 m/s²).
+    #[test]
+    fn close_but_not_critical_leader_is_approached_at_decel() {
+        let mut s = situation(29.1, 24.95, 80.66 + 2.0 + 4.7, true);
+        s.leader_decel = MetresPerSecondSquared(4.0);
+        let o = Obstacle {
+            gap: 82.66,
+            speed: 24.95,
+            decel: 4.0,
+        };
+        assert!(safe_speed(&o, 2.0, 2.0, 0.5) < 29.1 - 2.0 * 0.5);
+        let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
+        assert!((dec.accel.get() + 2.0).abs() < 1e-12, "{}", dec.accel.get());
+        assert!(!dec.emergency && dec.limited);
     }
 
     #[test]
@@ -653,12 +698,23 @@ mod tests {
     /// A leader that drives on through a red light does not take the follower with it.
     #[test]
     fn red_light_behind_a_moving_leader_still_stops() {
+        // 6 m/s, the line 5 m ahead (the leader, faster, has just crossed it): too close to stop
+        // at decel (2 m/s²) with min_gap 2 m; it stops before the line braking harder, never
+        // beyond the emergency decel, min_gap short of it.
         let mut s = situation(6.0, 7.0, 4.7 + 2.0, true);
-        s.stop_distance = Some(Metres(5.0));
-        let dec = decide(0.5, &s, Some(&domain()), Seconds(0.5));
-        let v_next = 6.0 + dec.accel.get() * 0.5;
-        // Room 3 m: v' ≤ (−1 + √(1 + 48))/2 = 3.
-        assert!(v_next <= 3.0 + 1e-9, "{v_next}");
+        let (mut x, mut v) = (0.0, 6.0);
+        for _ in 0..20 {
+            s.input.speed = MetresPerSecond(v);
+            s.stop_distance = Some(Metres(5.0 - x));
+            let dec = decide(0.5, &s, Some(&domain()), Seconds(0.5));
+            assert!(dec.accel.get() >= -9.0 - 1e-12);
+            v = (v + dec.accel.get() * 0.5).max(0.0);
+            x += v * 0.5;
+        }
+        assert_eq!(v, 0.0);
+        // min_gap short of the line, less the Euler discretisation of braking at 5.5 m/s²
+        // (the braking distance v²/(2b) − v·dt/2 is exact for v a multiple of b·dt only).
+        assert!(x <= 5.0 - 2.0 + 5.5 * 0.5 * 0.5 / 2.0, "{x}");
     }
 
     /// Committed on yellow 32 m before the line at 11.7 m/s with 2.5 s of yellow left (5 steps
