@@ -694,9 +694,27 @@ class _Merging:
     ``getLaneChangeState`` and one ``getNeighbors``."""
 
     LCA_STRATEGIC = 8  # libsumo.constants.LCA_STRATEGIC
+    # A follower kept standing this long by the advice drives on its own for as long again: on
+    # the shipped on-ramp a car held at 0 m/s beside a merger that could not move either stood
+    # 300 s until SUMO teleported it.
+    MAX_HOLD_S = 20.0
 
     def __init__(self, V):
         self.V = V
+        self.held: dict[str, float] = {}   # vehicle → seconds held standing (negative: released)
+
+    def holds(self, vid: str, v: float, dt: float) -> bool:
+        """Whether the advice still applies to helper ``vid`` (speed ``v``) this step."""
+        h = self.held.get(vid, 0.0)
+        if h < 0.0:                      # released: count back to 0
+            self.held[vid] = min(0.0, h + dt)
+            return False
+        h = h + dt if v < 0.1 else 0.0
+        self.held[vid] = -self.MAX_HOLD_S if h >= self.MAX_HOLD_S else h
+        return h < self.MAX_HOLD_S
+
+    def forget(self, vid: str) -> None:
+        self.held.pop(vid, None)
 
     def see(self, vid: str, driven: set[str], helpers: set[str]) -> None:
         """Adds to ``helpers`` the driven vehicles that vehicle ``vid`` (any vType) needs as a
@@ -711,6 +729,14 @@ class _Merging:
         for fid, _gap in self.V.getNeighbors(vid, 1 if right else 0):
             if fid in driven:
                 helpers.add(fid)
+
+
+def _successors(L, lane: str, cache: dict) -> tuple[str, ...]:
+    """The lanes a (junction-internal) lane leads to, read once per lane."""
+    got = cache.get(lane)
+    if got is None:
+        got = cache[lane] = tuple(link[0] for link in L.getLinks(lane))
+    return got
 
 
 def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
@@ -777,6 +803,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     last_tls: dict[str, tuple] = {}
     edge_of: dict[str, str] = {}
     lane_len: dict[str, float] = {}
+    succ_cache: dict[str, tuple[str, ...]] = {}
     committed: set[tuple] = set()
     TL = sumo.t.trafficlight
     # The next switch of each light, read once per light and step (committed vehicles only).
@@ -895,6 +922,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     row.forget(vid)
                 if ahead_limits is not None:
                     ahead_limits.forget(vid)
+                if merging is not None:
+                    merging.forget(vid)
                 lim_of.pop(vid, None)
                 last_speed.pop(vid, None)
                 last_tls.pop(vid, None)
@@ -1015,8 +1044,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     last_tls[vid] = tls
                 elif prev_tls is not None:
                     del last_tls[vid]
-                has = bool(lead and lead[0])
-                if has and not lane.startswith(":"):
+                # SUMO answers some junction foes with a gap of -DBL_MAX: no usable leader.
+                has = bool(lead and lead[0]) and lead[1] > -1e6
+                foe_inside = False   # a leader on a crossing path while both are in a junction
+                if has and lane.startswith(":"):
+                    llane = V.getLaneID(lead[0])
+                    foe_inside = (llane.startswith(":") and llane != lane
+                                  and llane not in _successors(L, lane, succ_cache))
+                elif has:
                     # getLeader also returns a vehicle crossing the junction ahead on a foe path
                     # (SUMO's "link leader", at a gap that is not a bumper gap along this lane):
                     # one on an internal lane closer than this lane's end can be nothing else. It
@@ -1031,10 +1066,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                             has = False
                             if stop > to_end + 0.5:
                                 stop = max(0.0, to_end)
-                if has:
+                if has and not foe_inside:
+                    # The bumper gap to the vehicle followed. getLeader also answers vehicles on
+                    # another path through the junction ahead, merging into the same exit or
+                    # crossing, at gaps along the merge that may be negative; a gap below minGap
+                    # counts only when the leader is on this very lane (a collision with any
+                    # other vehicle is counted as one).
                     lid, gap = lead
                     bumper = gap + mingap
-                    if bumper < res.min_gap:
+                    if bumper < res.min_gap and (bumper >= mingap or V.getLaneID(lid) == lane):
                         res.min_gap = bumper
                 if (not has or lead[1] + mingap > FREE_GAP) and seen_stop == math.inf and not (
                         row is not None and row.minor_ahead(vid, lane, lane_length(lane) - pos)):
@@ -1043,6 +1083,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 if not drive or vid not in ctrl_set:
                     continue
                 if has:
+                    lid, gap = lead
                     llim = lim_of.get(lid) or vtype_params.get(type_of.get(lid) or V.getTypeID(lid))
                     ldecel, ll = llim[1], llim[5]
                     if leader_length_as is not None:
@@ -1056,7 +1097,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 else:
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
                 cap = ahead_limits.cap(vid, lane, pos, lane_length(lane), v, decel, dt, allowed)
-                if vid in lc_help:
+                if vid in lc_help and merging.holds(vid, v, dt):
                     # SUMO's planned speed, lane-change advice included (see _Merging).
                     cap = min(cap, max(V.getSpeedWithoutTraCI(vid), 0.0))
                 if keep_right is not None:

@@ -349,9 +349,13 @@ impl Situation {
 /// obstacle: the obstacle brakes at its `decel` from now (a standing one has speed 0), the vehicle
 /// moves one step at v' and then brakes at `own_decel`, and the bumper gap stays ≥ `min_gap`.
 ///
-/// With Euler steps of dt, braking from v at b covers v²/(2b) − v·dt/2 (exactly, for v a
-/// multiple of b·dt; a little more otherwise); the condition v'·dt/2 + v'²/(2·b) ≤ gap − min_gap +
-/// d_obstacle gives v' = (−b·dt + √(b²dt² + 8·b·room))/2. 0 when there is no room.
+/// With Euler steps of dt, braking from v at b covers v²/(2b) − v·dt/2 exactly for v a multiple
+/// of b·dt, and up to b·dt²/8 more otherwise (the last, partial step); the condition
+/// v'·dt/2 + v'²/(2·b) ≤ room with room = gap − min_gap + d_obstacle − b·dt²/8 gives
+/// v' = (−b·dt + √(b²dt² + 8·b·room))/2, so the bumper gap never ends below `min_gap`. 0 when
+/// there is no room. (Without the b·dt²/8 term a car with SUMO's default decel of 4.5 m/s²
+/// stopped up to 0.14 m inside min_gap, which SUMO counts as a collision for vTypes whose
+/// collisionMinGapFactor is 1, Krauss among them.)
 pub fn safe_speed(obstacle: &Obstacle, own_decel: f64, min_gap: f64, dt: f64) -> f64 {
     let d_obstacle = if obstacle.decel > 0.0 && obstacle.speed > 0.0 {
         (obstacle.speed * obstacle.speed / (2.0 * obstacle.decel) - obstacle.speed * dt / 2.0)
@@ -359,11 +363,11 @@ pub fn safe_speed(obstacle: &Obstacle, own_decel: f64, min_gap: f64, dt: f64) ->
     } else {
         0.0
     };
-    let room = obstacle.gap - min_gap + d_obstacle;
+    let b = own_decel;
+    let room = obstacle.gap - min_gap + d_obstacle - b * dt * dt / 8.0;
     if room <= 0.0 || own_decel <= 0.0 {
         return 0.0;
     }
-    let b = own_decel;
     (-(b * dt) + ((b * dt).powi(2) + 8.0 * b * room).sqrt()) / 2.0
 }
 
@@ -484,9 +488,13 @@ pub fn decide(
         // made brake at 9 m/s²). Measured on the shipped on-ramp, lane drops and speed zone
         // over 3 seeds each: 0 brakings beyond decel (SUMO's own cars: 0–760 per run), no more
         // teleports than SUMO's, mean speed 0.87–1.02 of SUMO's.
-        let comfortable = (safe_speed(o, decel, lim.min_gap.get(), dt) - v) / dt;
-        let hard = (safe_speed(o, reserve_decel, lim.min_gap.get(), dt) - v) / dt;
-        a = a.min(comfortable.max(-decel)).min(hard);
+        let v_comfortable = safe_speed(o, decel, lim.min_gap.get(), dt);
+        // Braking harder stops at least as soon (the larger discretisation margin of the harder
+        // braking must not make it the stricter one near standstill).
+        let v_hard = safe_speed(o, reserve_decel, lim.min_gap.get(), dt).max(v_comfortable);
+        a = a
+            .min(((v_comfortable - v) / dt).max(-decel))
+            .min((v_hard - v) / dt);
     }
     a = a.max(-lim.emergency_decel.get()).max(-v / dt);
     Decision {
@@ -602,7 +610,7 @@ mod tests {
             v = (v + dec.accel.get() * 0.5).max(0.0);
             x += v * 0.5;
             assert!(
-                leader_front - 4.7 - x >= 2.0 - 0.07,
+                leader_front - 4.7 - x >= 2.0 - 1e-9,
                 "gap {}",
                 leader_front - 4.7 - x
             );
