@@ -217,6 +217,7 @@ class _Route:
     def __init__(self, V):
         self.V = V
         self.cache: dict[tuple[str, str], tuple[str | None, float | None, float]] = {}
+        self.best: dict[tuple[str, str], tuple[str, str | None] | None] = {}
         self.lanes: dict[str, list[str]] = {}
 
     def on(self, vid: str, lane: str) -> tuple[str | None, float | None, float]:
@@ -224,19 +225,30 @@ class _Route:
         got = self.cache.get(key)
         if got is None:
             nxt, here, reach = None, None, 0.0
+            best = None
             for b in self.V.getBestLanes(vid):
                 reach = max(reach, b[1])
                 if b[0] == lane:
                     here = b[1]
                     if len(b[5]) > 1:
                         nxt = b[5][1]
+                if b[3] == 0 and best is None:   # bestLaneOffset 0: a lane the route goes on
+                    best = (b[0], b[5][1] if len(b[5]) > 1 else None)
             got = self.cache[key] = (nxt, here, reach)
+            self.best[key] = best
             self.lanes.setdefault(vid, []).append(lane)
         return got
+
+    def best_lane(self, vid: str, lane: str) -> tuple[str, str | None] | None:
+        """A lane of this edge on which the route continues, and its next lane (read with
+        :meth:`on`)."""
+        self.on(vid, lane)
+        return self.best.get((vid, lane))
 
     def forget(self, vid: str) -> None:
         for lane in self.lanes.pop(vid, ()):
             self.cache.pop((vid, lane), None)
+            self.best.pop((vid, lane), None)
 
 
 def _stop_distance(V, vid: str, v: float, lim: tuple, lane: str, pos: float, lane_len: float,
@@ -557,12 +569,13 @@ class _LimitsAhead:
     """The speed limits of the lanes just ahead, for driven vehicles: SUMO's own vehicles slow
     down *before* a lower limit (a speed-limit sign, a turn's internal lane), while
     `getAllowedSpeed` tells only the current lane's. For each lane ahead on the route within
-    braking reach (the junction's internal lane, then the next lane), the speed from which the
+    braking reach (the junction's internal lanes from any lane of this edge onto the route's next
+    edge, then the next edge's lanes they lead to), the speed from which the
     vehicle can still slow at its decel to that lane's allowed speed (limit × speedFactor,
     ≤ maxSpeed) by the time it gets there; the server receives the lowest as the allowed speed."""
 
-    def __init__(self, V, L, route: _Route):
-        self.V, self.L, self.route = V, L, route
+    def __init__(self, V, L, E, route: _Route):
+        self.V, self.L, self.E, self.route = V, L, E, route
         self.limit: dict[str, float] = {}
         self.ahead: dict[tuple[str, str | None], list[tuple[float, str]]] = {}
         self.vehicle: dict[str, tuple[float, float]] = {}
@@ -578,20 +591,32 @@ class _LimitsAhead:
         d = lane_len - pos
         if d > v * v / (2.0 * decel) + 3.0 * v * dt + 10.0:
             return allowed
-        # Inside a junction its internal lane leads to exactly one lane; elsewhere the route says.
-        nxt = None if lane.startswith(":") else self.route.on(vid, lane)[0]
-        key = (lane, nxt)
+        # Inside a junction its internal lane leads to exactly one lane; elsewhere the route says
+        # which edge comes next, and every way from this edge onto it counts: SUMO's lane-change
+        # model may take the vehicle to another lane at the last moment, onto a slower way (a
+        # truck changed lanes 1.7 m before a 3.6 m/s turn, the way from its lane was 5.7 m/s).
+        if lane.startswith(":"):
+            key = (lane, None)
+        else:
+            nxt, here, reach = self.route.on(vid, lane)
+            if here is not None and here < reach - 1e-6:
+                best = self.route.best_lane(vid, lane)   # this lane does not go on: that one does
+                nxt = best[1] if best is not None else None
+            if not nxt:
+                return allowed
+            key = (lane.rpartition("_")[0], nxt.rpartition("_")[0])
         ahead = self.ahead.get(key)
         if ahead is None:
             ahead = []
             if lane.startswith(":"):
                 links = self.L.getLinks(lane)
                 ahead = [(0.0, links[0][0])] if links else []
-            elif nxt:
-                for (to, _p, _o, _h, via, _s, _d, length) in self.L.getLinks(lane):
-                    if to == nxt:
-                        ahead = [(0.0, via), (length, nxt)] if via else [(0.0, nxt)]
-                        break
+            else:
+                edge, nedge = key
+                for i in range(self.E.getLaneNumber(edge)):
+                    for (to, _p, _o, _h, via, _s, _d, length) in self.L.getLinks(f"{edge}_{i}"):
+                        if to.rpartition("_")[0] == nedge:
+                            ahead += [(0.0, via), (length, to)] if via else [(0.0, to)]
             self.ahead[key] = ahead
         if not ahead:
             return allowed
@@ -853,7 +878,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         row = _RightOfWay(E, L, edges, route)
         if not row.links:
             row = None
-        ahead_limits = _LimitsAhead(V, L, route) if session is not None else None
+        ahead_limits = _LimitsAhead(V, L, E, route) if session is not None else None
         merging = _Merging(V) if session is not None else None
         keep_right = (_NoOvertakingRight(V, T, L, E)
                       if session is not None and not _lefthand(cfg) else None)

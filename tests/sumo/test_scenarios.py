@@ -5,6 +5,7 @@ model — no collision, the allowed speed, red lights — on any step length."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 import sys
@@ -162,6 +163,50 @@ class Scenarios(unittest.TestCase):
         self.assertGreater(learned["driven_vehicles"], 200)
         self.assertGreater(learned["mean_speed_mps"], 0.93 * sumo["mean_speed_mps"])
         self.assertLessEqual(learned["teleports"], sumo["teleports"])
+
+    def test_generated_grid_with_lights_and_trucks(self):
+        # A road network nobody tuned for: netgenerate's 4x4 grid of signalised junctions (2
+        # lanes, 300 m blocks), randomTrips' traffic (fixed seed) of SUMO-default Krauss cars
+        # (decel 4.5, minGap 2.5) and trucks, both driven. Krauss counts a bumper gap below
+        # minGap as a collision: before the safe speed kept minGap exactly, this run had 105.
+        d = tmpdir("grid")
+        tools = Path(os.environ.get("SUMO_HOME", "/usr/share/sumo")) / "tools"
+        net = d / "grid.net.xml"
+        p = subprocess.run(["netgenerate", "--grid", "--grid.number", "4", "--grid.length", "300",
+                            "--default.lanenumber", "2", "--default-junction-type",
+                            "traffic_light", "--no-turnarounds", "-o", str(net),
+                            "--no-warnings"], capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "types.add.xml").write_text("""<additional>
+    <vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" sigma="0.5" maxSpeed="50"
+           speedDev="0.1" emergencyDecel="9"><param key="platoon.driven" value="true"/></vType>
+    <vType id="truck" vClass="truck" length="12.0" minGap="2.5" accel="1.0" decel="4.0"
+           maxSpeed="25" speedDev="0.05"><param key="platoon.driven" value="true"/></vType>
+    <vTypeDistribution id="mix" vTypes="car truck" probabilities="0.85 0.15"/>
+</additional>
+""")
+        p = subprocess.run([sys.executable, str(tools / "randomTrips.py"), "-n", str(net), "-o",
+                            str(d / "trips.xml"), "-p", "1.2", "-e", "400", "--seed", "3",
+                            "--fringe-factor", "5", "--additional-file", str(d / "types.add.xml"),
+                            "--trip-attributes",
+                            'type="mix" departLane="best" departSpeed="max"'],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "grid.sumocfg").write_text(f"""<configuration>
+    <input><net-file value="{net}"/><route-files value="trips.xml"/>
+        <additional-files value="types.add.xml"/></input>
+    <time><begin value="0"/><end value="600"/><step-length value="0.5"/></time>
+</configuration>
+""")
+        cfg = str(d / "grid.sumocfg")
+        learned = self.run_scenario(cfg, "--fail-on", "collision,speed-limit,red-light,min-gap")
+        sumo = self.run_scenario(cfg, "--sumo-only")
+        self.assertGreater(learned["driven_vehicles"], 250)
+        self.assertEqual(learned["collisions"], 0, learned["collision_events"])
+        self.assertLessEqual(learned["teleports"], sumo["teleports"])
+        self.assertGreaterEqual(learned["min_bumper_gap_m"], 2.5 - 1e-6)  # minGap kept
+        self.assertLess(abs(learned["free_flow_speed_mps"] - sumo["free_flow_speed_mps"]),
+                        0.05 * sumo["free_flow_speed_mps"])
 
     def test_closed_loops_from_the_network(self):
         from platoon_bridge.scenario import _loop_offsets
