@@ -65,6 +65,8 @@ FOE_VISIBILITY_M = 4.5  # m before a minor link's stop line from which its foes 
 HALT_LINKS = set("s=")  # link states that need a halt before entering: stop sign, all-way stop
 YIELD_GAP_S = 1.0     # s kept between a driven vehicle on a minor link and a priority foe (SUMO's
                       # jmTimegapMinor default)
+SIGNAL_GREEN_MINOR = set("go")  # a permissive green, a blinking (off) light: yield
+SIGNAL_GREEN_MAJOR = set("GO")  # a protected green, a light switched off with priority
 RED = set("rRu")    # SUMO's signal states that forbid passing (u = red-yellow)
 YELLOW = set("yY")
 FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "teleport", "min-gap")
@@ -348,23 +350,36 @@ class _RightOfWay:
     the foes keep their speed. Only lanes with a minor link cost anything; stop signs (``s``) and
     all-way stops (``=``) are treated as yield signs."""
 
-    def __init__(self, E, L, edges, route: _Route):
-        self.L, self.route = L, route
+    def __init__(self, E, L, edges, route: _Route, TL=None):
+        self.L, self.route, self.TL = L, route, TL
+        # Links controlled by a traffic light: via lane → (light, link index). Their state is
+        # the light's, read each step; a permissive green ("g") must yield like "m".
+        self.signal: dict[str, tuple[str, int]] = {}
+        if TL is not None:
+            for tls in TL.getIDList():
+                for k, group in enumerate(TL.getControlledLinks(tls)):
+                    for (_in, _out, via) in group:
+                        if via:
+                            self.signal[via] = (tls, k)
         self.links: dict[str, dict[str, tuple[str, str, float]]] = {}
         for e in edges:
             for i in range(E.getLaneNumber(e)):
                 lane = f"{e}_{i}"
                 m = {to: (via, state, length)
                      for (to, _prio, _open, _foe, via, state, _dir, length) in L.getLinks(lane)}
-                if any(state in MINOR_LINKS or state in PRIORITY_LINKS
-                       for (_, state, _) in m.values()):
+                if any(state in MINOR_LINKS or state in PRIORITY_LINKS or via in self.signal
+                       for (via, state, _) in m.values()):
                     self.links[lane] = m
+        self.states: dict[str, str] = {}   # light → its state this step
+        self.states_step = None
         self.foes: dict[tuple[str, str], tuple[tuple[str, ...], tuple[str, ...]]] = {}
         self.seen: dict[str, list[tuple[str, float, float, float, float]]] = {}
         self.lengths: dict[str, float] = {}
         self.limits: dict[str, float] = {}
         self.accels: dict[str, float] = {}
         self.vias: dict[str, dict[str, str]] = {}
+        self.statics: dict[str, dict[str, str]] = {}
+        self.seconds: dict[str, tuple[str, str, float, str] | None] = {}
         self.targets: dict[str, str] = {}
         self.conflicts: dict[tuple[str, str], tuple[tuple[float, float], tuple[float, float]]] = {}
         self.wait: dict[str, float] = {}
@@ -387,9 +402,12 @@ class _RightOfWay:
 
     def stop(self, V, vid: str, lane: str, pos: float, lane_len: float, v: float,
              allowed: float, lim: tuple, now: float, dt: float) -> float:
-        """The distance to the junction's entry if the vehicle must wait there, else inf."""
-        links = self.links.get(lane)
-        if links is None:
+        """The distance to the junction's entry (or to the waiting point inside it) if the
+        vehicle must wait there, else inf."""
+        inner = lane.startswith(":")
+        links = None if inner else self.links.get(lane)
+        second = self._second(lane) if inner else None
+        if links is None and second is None:
             return math.inf
         # Waiting time as SUMO counts it: time spent below 0.1 m/s, reset when it moves.
         self.wait[vid] = self.wait.get(vid, 0.0) + dt if v < 0.1 else 0.0
@@ -397,23 +415,80 @@ class _RightOfWay:
         d = lane_len - pos
         if d > v * v / (2.0 * decel) + 3.0 * v + mingap + 20.0:
             return math.inf   # not yet within reach of its braking distance
-        nxt = self.route.on(vid, lane)[0]
-        link = links.get(nxt) if nxt else None
-        if link is None or (link[1] not in MINOR_LINKS and link[1] not in PRIORITY_LINKS):
+        turn = None
+        signalised = lane in self.signal   # (on the first part of a turn)
+        if second is not None:
+            # On the first part of a turn that crosses the opposite stream (SUMO's internal
+            # junction): its end is the waiting point, the second part yields as a minor link.
+            via, state, link_len, nxt = second
+            state = state if state in MINOR_LINKS else "m"
+            foes = self._turn_foes(lane, via)
+        else:
+            nxt = self.route.on(vid, lane)[0]
+            link = links.get(nxt) if nxt else None
+            if link is None:
+                return math.inf
+            via, state, link_len = link
+            signalised = via in self.signal
+            state = self._state(via, state, now)
+            if state in SIGNAL_GREEN_MINOR:
+                state = "m"      # a permissive green yields as an unsignalised minor link does
+            elif state in SIGNAL_GREEN_MAJOR:
+                state = "M"
+            if state not in MINOR_LINKS and state not in PRIORITY_LINKS:
+                return math.inf  # red, yellow: the light's stop point (or no junction rule)
+            turn = self._second(via) if state in MINOR_LINKS and via else None
+            fk = (lane, nxt)
+            foes = self.foes.get(fk)
+            if foes is None:
+                inside = set(self.L.getInternalFoes(via)) if via else set()
+                # The foe lanes with a way through a conflicting internal lane; whether that way
+                # has priority over this one is decided when a foe comes (a light's state
+                # changes).
+                approach = tuple(sorted(
+                    f for f in set(self.L.getFoes(lane, nxt))
+                    if any(v_f in inside for (_t, _p, _o, _h, v_f, _st, _d, _l)
+                           in self.L.getLinks(f))))
+                foes = self.foes[fk] = (approach, tuple(sorted(inside)))
+        approach, inside = foes
+        if second is None and turn is not None:
+            # A turn across the opposite stream: it yields at the waiting point inside the
+            # junction, not at the line. Entering needs the first part's way free; then the
+            # second part decides, its foes judged from the waiting point.
+            first = self._decide(V, vid, lane, d, v, allowed, lim, now, dt, via, "M", link_len,
+                                 approach, inside)
+            if first != math.inf:
+                return first
+            via2, state2, len2, _to = turn
+            foes2 = self._turn_foes(via, via2)
+            return self._decide(V, vid, lane, d + self._length(via), v, allowed, lim, now, dt,
+                                via2, state2 if state2 in MINOR_LINKS else "m", len2, *foes2,
+                                crawl=not signalised)
+        if not via:
             return math.inf
-        via, state, link_len = link
-        fk = (lane, nxt)
+        return self._decide(V, vid, lane, d, v, allowed, lim, now, dt, via, state, link_len,
+                            approach, inside, crawl=not signalised)
+
+    def _turn_foes(self, via: str, via2: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """Approach lanes and internal lanes in conflict with the second part ``via2`` of a turn."""
+        fk = (via, via2)
         foes = self.foes.get(fk)
         if foes is None:
-            inside = set(self.L.getInternalFoes(via)) if via else set()
-            # Only foes with priority over this link: a foe lane counts when one of its links
-            # through a conflicting internal lane is a major one.
-            approach = tuple(sorted(
-                f for f in set(self.L.getFoes(lane, nxt))
-                if any(v_f in inside and st in PRIORITY_LINKS
-                       for (_t, _p, _o, _h, v_f, st, _d, _l) in self.L.getLinks(f))))
+            inside = set(self.L.getInternalFoes(via2))
+            approach = tuple(sorted(f for f, m in self.links.items()
+                                    if any(w in inside for (w, _st, _l) in m.values())))
             foes = self.foes[fk] = (approach, tuple(sorted(inside)))
-        approach, inside = foes
+        return foes
+
+    def _decide(self, V, vid: str, lane: str, d: float, v: float, allowed: float, lim: tuple,
+                now: float, dt: float, via: str, state: str, link_len: float,
+                approach: tuple[str, ...], inside: tuple[str, ...], crawl: bool = True) -> float:
+        """The stop distance ``d`` if the vehicle must wait before the path ``via`` (link state
+        ``state``, length ``link_len``) with these foes, else inf. ``crawl``: approach slowly
+        until the foes are in view (unsignalised minor links; not at a permissive green, whose
+        foes a driver sees across the junction)."""
+        nxt = self._target(via)
+        accel, decel, _, mingap, _, length = lim
         # A vehicle that can no longer stop before the junction at its decel keeps going unless
         # it would meet a foe in the conflict area outright: the safety gaps are for the choice
         # to enter, not a reason to brake harder than decel (SUMO's drivers commit likewise).
@@ -452,7 +527,7 @@ class _RightOfWay:
         # SUMO's approach to a link that must yield: slow enough to stop at the line until the
         # foe lanes are in view (FOE_VISIBILITY_M before it), then go if the gaps allow; at a
         # stop sign or all-way stop, only after a halt there.
-        if d > FOE_VISIBILITY_M and gap > 0.0:
+        if crawl and d > FOE_VISIBILITY_M and gap > 0.0:
             return max(0.0, d)
         if v < 0.1:
             self.halted[vid] = lane
@@ -474,6 +549,8 @@ class _RightOfWay:
                 f_via = self._via(f, f_nxt)
                 if f_via is not None and f_via not in inside:
                     continue
+                if not self._has_priority(f, f_via, inside, now):
+                    continue   # its way must yield (or is red) itself
                 if f_via is None:   # route unknown here: the whole junction, on either side
                     (s_e, w_e), (s_f, w_f) = (link_len / 2, link_len / 2), (link_len / 2,
                                                                               link_len / 2 + 5.0)
@@ -492,6 +569,32 @@ class _RightOfWay:
                     return max(0.0, d)
         return math.inf
 
+    def _second(self, via: str) -> tuple[str, str, float, str] | None:
+        """For an internal lane that ends at an internal junction (a turn across the opposite
+        stream): the second internal lane, its link's state, its length and the lane it leads
+        to; None otherwise."""
+        got = self.seconds.get(via, False)
+        if got is False:
+            got = None
+            for (to, _p, _o, _h, v2, st, _d, _l) in self.L.getLinks(via):
+                if v2:
+                    got = (v2, st, self._length(v2), to)
+            self.seconds[via] = got
+        return got
+
+    def _state(self, via: str | None, static: str, now: float) -> str:
+        """A link's state now: its light's for a signalised link, else ``static``."""
+        sig = self.signal.get(via) if via else None
+        if sig is None:
+            return static
+        if self.states_step != now:
+            self.states.clear()
+            self.states_step = now
+        st = self.states.get(sig[0])
+        if st is None:
+            st = self.states[sig[0]] = self.TL.getRedYellowGreenState(sig[0])
+        return st[sig[1]] if 0 <= sig[1] < len(st) else static
+
     def _limit(self, lane: str) -> float:
         x = self.limits.get(lane)
         if x is None:
@@ -509,6 +612,21 @@ class _RightOfWay:
         if n is None:
             n = self.lengths[lane] = self.L.getLength(lane)
         return n
+
+    def _has_priority(self, f: str, f_via: str | None, inside: tuple[str, ...],
+                      now: float) -> bool:
+        """Whether the foe on lane ``f`` going through ``f_via`` has priority now (a major link,
+        a major green); with its way unknown, whether any of its conflicting ways has."""
+        ways = self.statics.get(f)
+        if ways is None:
+            ways = self.statics[f] = {via: st for (_t, _p, _o, _h, via, st, _d, _l)
+                                      in self.L.getLinks(f) if via}
+        vias = (f_via,) if f_via is not None else tuple(v for v in ways if v in inside)
+        for v in vias:
+            st = self._state(v, ways.get(v, ""), now)
+            if st in PRIORITY_LINKS or st in SIGNAL_GREEN_MAJOR:
+                return True
+        return False
 
     def _via(self, lane: str, nxt: str | None) -> str | None:
         """The internal lane from ``lane`` to ``nxt`` (None if unknown)."""
@@ -875,7 +993,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         edges = [e for e in E.getIDList() if not e.startswith(":")]
         route = _Route(V)
         # Built for SUMO-only runs too: the free-flow measure asks it which links yield.
-        row = _RightOfWay(E, L, edges, route)
+        row = _RightOfWay(E, L, edges, route, TL)
         if not row.links:
             row = None
         ahead_limits = _LimitsAhead(V, L, E, route) if session is not None else None
@@ -887,6 +1005,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     per_edge = len(edges) <= 200
     on_edge: dict[str, set] = {e: set() for e in edges}
     seen_collisions: set[tuple[str, str]] = set()
+    speeds: dict[str, float] = {}
     sumo_driven = session is None
     t0 = time.perf_counter()
     with sumo.guard("network"):
@@ -981,7 +1100,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         res.edge_entries[e] = res.edge_entries.get(e, 0) + entered
                     on_edge[e] = now_on
             ids = V.getIDList()
-            speeds = {}
+            prev_speeds, speeds = speeds, {}
             lc_help: set[str] = set()
             for vid in ids:
                 v = speeds[vid] = V.getSpeed(vid)
@@ -1081,7 +1200,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     # (SUMO's "link leader", at a gap that is not a bumper gap along this lane):
                     # one on an internal lane closer than this lane's end can be nothing else. It
                     # is not a leader to follow: where this vehicle must stop at the line anyway
-                    # (red, yield) it is ignored, else the line is a stop point while it is there.
+                    # (red, yield) it is ignored, else the line is a stop point while it is there
+                    # (if the vehicle can still stop there at decel; else it goes on, and SUMO's
+                    # own check of vehicles inside the junction, kept on, holds it if need be).
                     to_end = lane_length(lane) - pos
                     if lead[1] + mingap < to_end < LOOKAHEAD:
                         lid = lead[0]
@@ -1089,7 +1210,10 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                             type_of.get(lid) or V.getTypeID(lid)))[5]
                         if lead[1] + mingap + llen < to_end and V.getLaneID(lid).startswith(":"):
                             has = False
-                            if stop > to_end + 0.5:
+                            # Only where it can still stop there at decel: braking harder for a
+                            # foe that is leaving made the followers run into it (4 collisions
+                            # on a generated priority network).
+                            if stop > to_end + 0.5 and _can_stop(v, to_end, lim[1], mingap, dt):
                                 stop = max(0.0, to_end)
                 if has and not foe_inside:
                     # The bumper gap to the vehicle followed. getLeader also answers vehicles on
@@ -1119,6 +1243,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         sp = 0.0
                     ls = speeds.get(lid)
                     lv = ls if ls is not None else V.getSpeed(lid)
+                    # A leader braking harder than its decel right now (an emergency stop) may
+                    # go on doing so: the safe speed assumes what it saw in the last step
+                    # (followers assuming decel ran into such leaders).
+                    lp = prev_speeds.get(lid)
+                    if lp is not None and (lp - lv) / dt > ldecel:
+                        ldecel = (lp - lv) / dt
                 else:
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
                 cap = ahead_limits.cap(vid, lane, pos, lane_length(lane), v, decel, dt, allowed)
