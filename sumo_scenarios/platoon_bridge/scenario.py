@@ -35,6 +35,7 @@ flow per edge and the mean speed.
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import sys
@@ -771,9 +772,12 @@ class _NoOvertakingRight:
 
     CONGESTED = 60.0 / 3.6   # m/s: SUMO's MSVehicle::congested() threshold
     HELP_OVERTAKE = 10.0 / 3.6
+    NEAR_END_M = 100.0       # m: closer to the lane's end, ask SUMO (the leader may be beyond)
 
     def __init__(self, V, T, L, E):
         self.V, self.T, self.L, self.E = V, T, L, E
+        self.rows: dict[str, list[tuple[float, str]]] = {}   # lane → (back, id), this step
+        self.step = None
         self.exempt: dict[str, bool] = {}
         self.has_left: dict[str, bool] = {}
 
@@ -799,13 +803,43 @@ class _NoOvertakingRight:
             self.has_left[lane] = x
         return x
 
-    def cap(self, vid: str, tid: str, lane: str, v: float, decel: float, dt: float,
-            speeds: dict, types: "_Types", type_of: dict) -> float:
+    def _left_leaders(self, vid: str, lane: str, pos: float, lane_len: float, lim: tuple,
+                      now: float, types: "_Types", type_of: dict) -> list[tuple[str, float]]:
+        """The leader on the lane to the left, as ``getLeftLeaders`` gives it (the first vehicle
+        whose back is not behind this one's back; gap = its back − this front − minGap), read
+        from the lane's sorted vehicles once a step: ``getLeftLeaders`` costs 4.8 µs a call,
+        five times a plain getter, and is used only near the lane's end, where the leader may
+        be on the next edge."""
+        if self.step != now:
+            self.step = now
+            self.rows.clear()
+        edge, _, idx = lane.rpartition("_")
+        left = f"{edge}_{int(idx) + 1}"
+        row = self.rows.get(left)
+        if row is None:
+            ids = self.L.getLastStepVehicleIDs(left)   # back to front
+            row = self.rows[left] = []
+            for nid in ids:
+                tid = type_of.get(nid) or self.V.getTypeID(nid)
+                row.append((self.V.getLanePosition(nid) - types.get(tid)[5], nid))
+        length, mingap = lim[5], lim[3]
+        k = bisect.bisect_left(row, (pos - length - 1e-9, ""))
+        if k < len(row):
+            back, nid = row[k]
+            return [(nid, back - pos - mingap)]
+        if lane_len - pos < self.NEAR_END_M:
+            return list(self.V.getLeftLeaders(vid))
+        return []
+
+    def cap(self, vid: str, tid: str, lane: str, pos: float, lane_len: float, v: float,
+            lim: tuple, dt: float, now: float, speeds: dict, types: "_Types",
+            type_of: dict) -> float:
+        decel = lim[1]
         if v < self.CONGESTED or lane.startswith(":") or not self._has_left(lane) \
                 or self._exempt(tid):
             return math.inf
         cap = math.inf
-        for nid, gap in self.V.getLeftLeaders(vid):
+        for nid, gap in self._left_leaders(vid, lane, pos, lane_len, lim, now, types, type_of):
             nv = speeds.get(nid)
             if nv is None:
                 nv = self.V.getSpeed(nid)
@@ -1142,12 +1176,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 allowed = get_allowed(vid)
                 lead = get_leader(vid, LOOKAHEAD)
                 lane, pos = get_lane(vid), get_pos(vid)
+                n_lane = lane_len.get(lane) or lane_length(lane)
                 stop, tls, pass_d, pass_t = _stop_distance(
-                    V, vid, v, lim, lane, pos, lane_length(lane), committed, dt, has_tls, now,
+                    V, vid, v, lim, lane, pos, n_lane, committed, dt, has_tls, now,
                     next_switch, upcoming if drive and vid in ctrl_set else None, route)
                 seen_stop = stop   # what the free-flow measure sees, in either kind of run
                 if row is not None and drive and vid in ctrl_set:
-                    stop = min(stop, row.stop(V, vid, lane, pos, lane_length(lane), v, allowed,
+                    stop = min(stop, row.stop(V, vid, lane, pos, n_lane, v, allowed,
                                               lim, now, dt))
                 res.observed_steps += 1
                 over = v - allowed
@@ -1203,7 +1238,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     # (red, yield) it is ignored, else the line is a stop point while it is there
                     # (if the vehicle can still stop there at decel; else it goes on, and SUMO's
                     # own check of vehicles inside the junction, kept on, holds it if need be).
-                    to_end = lane_length(lane) - pos
+                    to_end = n_lane - pos
                     if lead[1] + mingap < to_end < LOOKAHEAD:
                         lid = lead[0]
                         llen = (lim_of.get(lid) or vtype_params.get(
@@ -1226,7 +1261,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     if bumper < res.min_gap and (bumper >= mingap or V.getLaneID(lid) == lane):
                         res.min_gap = bumper
                 if (not has or lead[1] + mingap > FREE_GAP) and seen_stop == math.inf and not (
-                        row is not None and row.minor_ahead(vid, lane, lane_length(lane) - pos)):
+                        row is not None and row.minor_ahead(vid, lane, n_lane - pos)):
                     res.free_steps += 1
                     res.free_speed_sum += v
                 if not drive or vid not in ctrl_set:
@@ -1251,13 +1286,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         ldecel = (lp - lv) / dt
                 else:
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
-                cap = ahead_limits.cap(vid, lane, pos, lane_length(lane), v, decel, dt, allowed)
+                cap = ahead_limits.cap(vid, lane, pos, n_lane, v, decel, dt, allowed)
                 if vid in lc_help and merging.holds(vid, v, dt):
                     # SUMO's planned speed, lane-change advice included (see _Merging).
                     cap = min(cap, max(V.getSpeedWithoutTraCI(vid), 0.0))
                 if keep_right is not None:
-                    cap = min(cap, keep_right.cap(vid, type_of[vid], lane, v, decel, dt, speeds,
-                                                  vtype_params, type_of))
+                    cap = min(cap, keep_right.cap(vid, type_of[vid], lane, pos, n_lane,
+                                                  v, lim, dt, now, speeds, vtype_params,
+                                                  type_of))
                 rows.append((idmap.get(vid), v, lv, sp, ll, has, max(cap, 1e-3), accel, decel,
                              edecel, mingap, tau, ldecel, stop, pass_d, pass_t))
                 names.append(vid)
