@@ -10,3 +10,4 @@ netconvert --no-turnarounds -n lanedrop.nod.xml -e lanedrop.edg.xml -x lanedrop.
 netconvert --no-turnarounds --tls.cycle.time 60 -n arterial.nod.xml -e arterial.edg.xml -o arterial.net.xml --no-warnings
 netconvert --no-turnarounds -n crossing.nod.xml -e crossing.edg.xml -o crossing.net.xml --no-warnings
 netconvert --no-turnarounds -n speedzone.nod.xml -e speedzone.edg.xml -o speedzone.net.xml --no-warnings
+netconvert --no-turnarounds -n offramp.nod.xml -e offramp.edg.xml -x offramp.con.xml -o offramp.net.xml --no-warnings

@@ -862,15 +862,19 @@ class _Merging:
     it. ``setSpeed`` overrides that advice, so for each driven vehicle that is such a follower this
     step the bridge sends SUMO's own planned speed (``getSpeedWithoutTraCI``: the vType's
     car-following model with the lane-change advice applied) as a lower allowed speed, reached at
-    ≤ decel. The merger itself keeps its driven speed (capping it the same way made merging worse:
-    in the shipped speed zone 396 stops against 77 without cooperation and 0 for SUMO's cars).
-    Measured on the shipped lane drop: mean speed of all vehicles 20.0 m/s without, 25.2 m/s with
-    it (SUMO's own cars: 25.7 m/s); cars waiting at the lane's end disappear.
+    ≤ decel. A driven merger itself gets the same cap only once its change is urgent
+    (``LCA_URGENT``: its lane ends for its route within reach); capping it for any strategic wish
+    made merging worse (in the shipped speed zone 396 stops against 77 without cooperation and 0
+    for SUMO's cars). Measured on the shipped lane drop: mean speed of all vehicles 20.0 m/s
+    without the followers' cooperation, 25.2 m/s with it (SUMO's own cars: 25.7 m/s); on a 3-lane
+    off-ramp with 30 % of the cars exiting, 21.7 m/s with it, 27.5 m/s with the urgent merger's
+    cap too (SUMO: 28.5).
 
     Cost: one ``getSignals`` per vehicle and step, plus, for each blinking vehicle, one
     ``getLaneChangeState`` and one ``getNeighbors``."""
 
     LCA_STRATEGIC = 8  # libsumo.constants.LCA_STRATEGIC
+    LCA_URGENT = 256   # libsumo.constants.LCA_URGENT
     # A follower kept standing this long by the advice drives on its own for as long again: on
     # the shipped on-ramp a car held at 0 m/s beside a merger that could not move either stood
     # 300 s until SUMO teleported it.
@@ -893,19 +897,26 @@ class _Merging:
     def forget(self, vid: str) -> None:
         self.held.pop(vid, None)
 
-    def see(self, vid: str, driven: set[str], helpers: set[str]) -> None:
+    def see(self, vid: str, driven: set[str], helpers: dict[str, bool]) -> None:
         """Adds to ``helpers`` the driven vehicles that vehicle ``vid`` (any vType) needs as a
-        merging vehicle this step."""
+        merging vehicle this step (True), and ``vid`` itself if driven and its change is urgent
+        (False)."""
         sig = self.V.getSignals(vid) & 3   # bit 0: right blinker, bit 1: left blinker
         if not sig:
             return
         right = bool(sig & 1)
-        if not self.V.getLaneChangeState(vid, -1 if right else 1)[0] & self.LCA_STRATEGIC:
+        state = self.V.getLaneChangeState(vid, -1 if right else 1)[0]
+        if not state & self.LCA_STRATEGIC:
             return
+        if vid in driven and state & self.LCA_URGENT:
+            # It must change now (its lane ends for its route within reach): SUMO slows it to
+            # fit a gap, and so must the driven one (an off-ramp with 30 % exiting cars jammed
+            # to 21.7 m/s against SUMO's 28.5 without this).
+            helpers.setdefault(vid, False)
         # getNeighbors mode: bit 0 = right side, bit 1 = leaders (0: followers).
         for fid, _gap in self.V.getNeighbors(vid, 1 if right else 0):
             if fid in driven:
-                helpers.add(fid)
+                helpers[fid] = True
 
 
 def _successors(L, lane: str, cache: dict) -> tuple[str, ...]:
@@ -1135,7 +1146,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     on_edge[e] = now_on
             ids = V.getIDList()
             prev_speeds, speeds = speeds, {}
-            lc_help: set[str] = set()
+            lc_help: dict[str, bool] = {}   # driven vehicle → whether it helps a merger
             for vid in ids:
                 v = speeds[vid] = V.getSpeed(vid)
                 if merging is not None and not sumo_driven:
@@ -1288,8 +1299,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
                 cap = ahead_limits.cap(vid, lane, pos, n_lane, v, decel, dt, allowed)
                 if vid in lc_help and merging.holds(vid, v, dt):
-                    # SUMO's planned speed, lane-change advice included (see _Merging).
-                    cap = min(cap, max(V.getSpeedWithoutTraCI(vid), 0.0))
+                    # SUMO's planned speed, lane-change advice included (see _Merging); for the
+                    # merger itself only when it asks it to slow down.
+                    planned = max(V.getSpeedWithoutTraCI(vid), 0.0)
+                    if lc_help[vid] or planned < v:
+                        cap = min(cap, planned)
                 if keep_right is not None:
                     cap = min(cap, keep_right.cap(vid, type_of[vid], lane, pos, n_lane,
                                                   v, lim, dt, now, speeds, vtype_params,

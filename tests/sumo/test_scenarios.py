@@ -241,6 +241,16 @@ class Scenarios(unittest.TestCase):
         self.assertLess(abs(learned["free_flow_speed_mps"] - sumo["free_flow_speed_mps"]),
                         0.05 * sumo["free_flow_speed_mps"])
 
+    def test_exiting_vehicles_reach_the_off_ramp(self):
+        # 30 % of the cars leave by an exit from the rightmost of 3 lanes: those on the other
+        # lanes must cross in time. SUMO slows a vehicle whose change has become urgent to fit a
+        # gap; the bridge passes that on to driven ones (without it: mean speed 0.76 of SUMO's,
+        # cars stopping at the diverge).
+        learned = self.run_scenario("offramp", "--end", "400", "--fail-on", "collision")
+        sumo = self.run_scenario("offramp", "--end", "400", "--sumo-only")
+        self.assertGreater(learned["mean_speed_mps"], 0.9 * sumo["mean_speed_mps"])
+        self.assertLessEqual(learned["teleports"], sumo["teleports"])
+
     def test_closed_loops_from_the_network(self):
         from platoon_bridge.scenario import _loop_offsets
         from platoon_bridge.sim import Sumo
