@@ -10,7 +10,7 @@
 #      i80-lane2 evaluation platoon in SUMO with the shipped Int-LSTM served over gRPC (leader
 #      prescribed, followers from the server) and SUMO's own IDM beside it, and prints the
 #      learned-vs-IDM table; without data (recorded data cannot ship with the project): says so;
-#   5. runs the shipped scenario suite (ring road at 0.1, 0.5 and 1.0 s steps, on-ramp, lane drop
+#   5. runs the shipped scenario suite (ring road at 0.1, 0.5 and 1.0 s steps, on-ramp, off-ramp, lane drop
 #      with trucks, urban arterial with traffic lights, unsignalised crossing, speed zone), each with the learned model (drop-in) and
 #      with SUMO's own model: a table of traffic measures, time-space diagrams, summaries.
 #
