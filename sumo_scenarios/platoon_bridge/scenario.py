@@ -919,6 +919,67 @@ class _Merging:
                 helpers[fid] = True
 
 
+class _Stops:
+    """The stops of driven vehicles' routes (``<stop>``: bus stops, parking, plain lane stops).
+
+    SUMO makes its own vehicles stop there; ``setSpeed`` would drive a driven one past its stop,
+    and SUMO then halts it abruptly at the end of the lane (decelerations of 33 m/s² seen, the
+    stop recorded at the wrong place). So the bridge sends the next stop's end as a stop point
+    and, once the vehicle is on the stop's lane within braking reach of it, hands it to SUMO's
+    own model (``setSpeed(-1)``) for the final approach and the stop itself — SUMO alone knows
+    where in a stopping place a vehicle must halt for the stop to count (a driven car that came
+    to rest 0.4 m short of a lane stop waited there for ever) — and takes it back when the stop
+    is over, reading the next one. Costs nothing for vehicles without stops: one ``getStops`` at
+    departure."""
+
+    def __init__(self, V):
+        self.V = V
+        self.next: dict[str, tuple[str, float] | None] = {}   # vehicle → (lane, endPos)
+        self.released: set[str] = set()
+
+    def _read(self, vid: str) -> None:
+        st = self.V.getStops(vid, 1)
+        self.next[vid] = (st[0].lane, st[0].endPos) if st else None
+
+    def depart(self, vid: str) -> None:
+        self._read(vid)
+
+    def distance(self, vid: str, lane: str, pos: float, v: float, decel: float,
+                 mingap: float) -> float | None:
+        """The stop distance to send for the vehicle's next stop (inf if it has none; the
+        server keeps ``mingap`` before a stop point, added back here), or None while SUMO's own
+        model drives it into and through the stop."""
+        nxt = self.next.get(vid)
+        if nxt is None:
+            return math.inf
+        if vid in self.released:
+            if self.V.isStopped(vid):
+                return None              # stopped: SUMO holds it for the stop's duration
+            st = self.V.getStops(vid, 1)
+            if st and (st[0].lane, st[0].endPos) == nxt:
+                return None              # still approaching it
+            self.released.discard(vid)   # the stop is over: the next one
+            self.next[vid] = nxt = (st[0].lane, st[0].endPos) if st else None
+            if nxt is None:
+                return math.inf
+        s_lane, end = nxt
+        if s_lane == lane:
+            d = end - pos
+            if d < v * v / (2.0 * decel) + 10.0:
+                self.released.add(vid)
+                return None
+        else:
+            edge, _, idx = s_lane.rpartition("_")
+            d = self.V.getDrivingDistance(vid, edge, end, int(idx))
+            if d < 0.0:                  # not reachable from here (SUMO says -1e300 or so)
+                return math.inf
+        return max(0.0, d) + mingap
+
+    def forget(self, vid: str) -> None:
+        self.next.pop(vid, None)
+        self.released.discard(vid)
+
+
 def _successors(L, lane: str, cache: dict) -> tuple[str, ...]:
     """The lanes a (junction-internal) lane leads to, read once per lane."""
     got = cache.get(lane)
@@ -1043,6 +1104,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             row = None
         ahead_limits = _LimitsAhead(V, L, E, route) if session is not None else None
         merging = _Merging(V) if session is not None else None
+        stops_of = _Stops(V) if session is not None else None
         keep_right = (_NoOvertakingRight(V, T, L, E)
                       if session is not None and not _lefthand(cfg) else None)
     # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
@@ -1051,6 +1113,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     on_edge: dict[str, set] = {e: set() for e in edges}
     seen_collisions: set[tuple[str, str]] = set()
     speeds: dict[str, float] = {}
+    sumo_held: set[str] = set()   # driven vehicles SUMO drives into and through a stop
     sumo_driven = session is None
     t0 = time.perf_counter()
     with sumo.guard("network"):
@@ -1094,6 +1157,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     ctrl.append(vid)
                     ctrl_set.add(vid)
                     res.driven_vehicles += 1
+                    stops_of.depart(vid)
             gone = list(S.getArrivedIDList()) + list(S.getStartingTeleportIDList())
             res.arrived += S.getArrivedNumber()
             res.teleports += S.getStartingTeleportNumber()
@@ -1102,6 +1166,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     V.setSpeedMode(vid, 0)
                     ctrl.append(vid)
                     ctrl_set.add(vid)
+                    stops_of.depart(vid)
                 if type_of.get(vid) in observed and vid not in watched_set:
                     watched.append(vid)
                     watched_set.add(vid)
@@ -1113,6 +1178,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     ahead_limits.forget(vid)
                 if merging is not None:
                     merging.forget(vid)
+                if stops_of is not None:
+                    stops_of.forget(vid)
+                sumo_held.discard(vid)
                 lim_of.pop(vid, None)
                 last_speed.pop(vid, None)
                 last_tls.pop(vid, None)
@@ -1297,6 +1365,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         ldecel = (lp - lv) / dt
                 else:
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
+                d_stop = stops_of.distance(vid, lane, pos, v, decel, mingap)
+                if d_stop is None:
+                    # SUMO's own model drives it into its stop and through it (see _Stops).
+                    if vid not in sumo_held:
+                        V.setSpeed(vid, -1)
+                        sumo_held.add(vid)
+                    continue
+                sumo_held.discard(vid)
+                stop = min(stop, d_stop)
                 cap = ahead_limits.cap(vid, lane, pos, n_lane, v, decel, dt, allowed)
                 if vid in lc_help and merging.holds(vid, v, dt):
                     # SUMO's planned speed, lane-change advice included (see _Merging); for the

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import xml.etree.ElementTree as ET
 import subprocess
 from pathlib import Path
 import sys
@@ -250,6 +251,65 @@ class Scenarios(unittest.TestCase):
         sumo = self.run_scenario("offramp", "--end", "400", "--sumo-only")
         self.assertGreater(learned["mean_speed_mps"], 0.9 * sumo["mean_speed_mps"])
         self.assertLessEqual(learned["teleports"], sumo["teleports"])
+
+    def test_driven_vehicles_make_their_stops(self):
+        # Buses with two bus stops each and a car with a stop on another lane than it departs on,
+        # all driven: SUMO's own vehicles stop there; setSpeed drove the driven ones past their
+        # stops (SUMO then halted them at the lane's end, 33 m/s²). Every stop must be made where
+        # it is, as in the SUMO-only run.
+        d = tmpdir("stops")
+        (d / "s.nod.xml").write_text('<nodes><node id="a" x="0" y="0"/><node id="b" x="1000" '
+                                     'y="0"/><node id="c" x="2000" y="0"/></nodes>')
+        (d / "s.edg.xml").write_text('<edges><edge id="ab" from="a" to="b" numLanes="2" '
+                                     'speed="16.67"/><edge id="bc" from="b" to="c" numLanes="2" '
+                                     'speed="16.67"/></edges>')
+        p = subprocess.run(["netconvert", "--no-turnarounds", "-n", str(d / "s.nod.xml"), "-e",
+                            str(d / "s.edg.xml"), "-o", str(d / "s.net.xml"), "--no-warnings"],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "s.add.xml").write_text("""<additional>
+    <busStop id="bs1" lane="ab_0" startPos="600" endPos="630"/>
+    <busStop id="bs2" lane="bc_0" startPos="400" endPos="430"/>
+</additional>
+""")
+        (d / "s.rou.xml").write_text("""<routes>
+    <vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" sigma="0.5" maxSpeed="40">
+        <param key="platoon.driven" value="true"/>
+    </vType>
+    <vType id="bus" vClass="bus" length="12" minGap="3" accel="1.2" decel="4.0" maxSpeed="20">
+        <param key="platoon.driven" value="true"/>
+    </vType>
+    <route id="r" edges="ab bc"/>
+    <flow id="cars" type="car" route="r" begin="0" end="300" vehsPerHour="900"
+          departLane="random" departSpeed="desired"/>
+    <flow id="buses" type="bus" route="r" begin="0" end="300" period="60" departLane="0"
+          departSpeed="desired">
+        <stop busStop="bs1" duration="20"/>
+        <stop busStop="bs2" duration="20"/>
+    </flow>
+    <vehicle id="parker" type="car" route="r" depart="30" departLane="0">
+        <stop lane="ab_1" endPos="800" duration="30"/>
+    </vehicle>
+</routes>
+""")
+        made = {}
+        for mode in ("learned", "sumo"):
+            (d / f"{mode}.sumocfg").write_text(f"""<configuration>
+    <input><net-file value="s.net.xml"/><route-files value="s.rou.xml"/>
+        <additional-files value="s.add.xml"/></input>
+    <time><begin value="0"/><end value="450"/><step-length value="0.5"/></time>
+    <output><stop-output value="{mode}.stops.xml"/></output>
+</configuration>
+""")
+            extra = (("--sumo-only",) if mode == "sumo"
+                     else ("--fail-on", "collision,emergency-braking"))
+            s = self.run_scenario(str(d / f"{mode}.sumocfg"), *extra)
+            self.assertEqual(s["arrived"], s["departed"])
+            made[mode] = sorted((e.get("id"), e.get("lane"), round(float(e.get("pos")), 0))
+                                for e in ET.parse(d / f"{mode}.stops.xml").getroot()
+                                if e.tag == "stopinfo")
+        self.assertEqual(len(made["sumo"]), 11)
+        self.assertEqual(made["learned"], made["sumo"])
 
     def test_closed_loops_from_the_network(self):
         from platoon_bridge.scenario import _loop_offsets
