@@ -897,13 +897,10 @@ class _Merging:
     def forget(self, vid: str) -> None:
         self.held.pop(vid, None)
 
-    def see(self, vid: str, driven: set[str], helpers: dict[str, bool]) -> None:
-        """Adds to ``helpers`` the driven vehicles that vehicle ``vid`` (any vType) needs as a
-        merging vehicle this step (True), and ``vid`` itself if driven and its change is urgent
-        (False)."""
-        sig = self.V.getSignals(vid) & 3   # bit 0: right blinker, bit 1: left blinker
-        if not sig:
-            return
+    def see(self, vid: str, sig: int, driven: set[str], helpers: dict[str, bool]) -> None:
+        """Adds to ``helpers`` the driven vehicles that vehicle ``vid`` (any vType, blinking:
+        ``sig`` = its ``getSignals() & 3``, bit 0 right, bit 1 left) needs as a merging vehicle
+        this step (True), and ``vid`` itself if driven and its change is urgent (False)."""
         right = bool(sig & 1)
         state = self.V.getLaneChangeState(vid, -1 if right else 1)[0]
         if not state & self.LCA_STRATEGIC:
@@ -1215,10 +1212,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             ids = V.getIDList()
             prev_speeds, speeds = speeds, {}
             lc_help: dict[str, bool] = {}   # driven vehicle → whether it helps a merger
+            see = merging is not None and not sumo_driven
+            get_signals = V.getSignals
             for vid in ids:
                 v = speeds[vid] = V.getSpeed(vid)
-                if merging is not None and not sumo_driven:
-                    merging.see(vid, ctrl_set, lc_help)
+                if see:
+                    sig = get_signals(vid) & 3     # a blinker: maybe a merger (see _Merging)
+                    if sig:
+                        merging.see(vid, sig, ctrl_set, lc_help)
                 res.vehicle_steps += 1
                 res.speed_sum += v
                 if v > MOVING_ABOVE:
@@ -1260,7 +1261,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     V, vid, v, lim, lane, pos, n_lane, committed, dt, has_tls, now,
                     next_switch, upcoming if drive and vid in ctrl_set else None, route)
                 seen_stop = stop   # what the free-flow measure sees, in either kind of run
-                if row is not None and drive and vid in ctrl_set:
+                if row is not None and drive and (lane in row.links or lane[0] == ":") \
+                        and vid in ctrl_set:
                     stop = min(stop, row.stop(V, vid, lane, pos, n_lane, v, allowed,
                                               lim, now, dt))
                 res.observed_steps += 1
@@ -1365,7 +1367,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         ldecel = (lp - lv) / dt
                 else:
                     lv, sp, ll, ldecel = v, 0.0, 4.7, decel
-                d_stop = stops_of.distance(vid, lane, pos, v, decel, mingap)
+                d_stop = (stops_of.distance(vid, lane, pos, v, decel, mingap)
+                          if stops_of.next.get(vid) is not None else math.inf)
                 if d_stop is None:
                     # SUMO's own model drives it into its stop and through it (see _Stops).
                     if vid not in sumo_held:
@@ -1374,14 +1377,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     continue
                 sumo_held.discard(vid)
                 stop = min(stop, d_stop)
-                cap = ahead_limits.cap(vid, lane, pos, n_lane, v, decel, dt, allowed)
+                cap = (allowed if n_lane - pos > v * v / (2.0 * decel) + 3.0 * v * dt + 10.0
+                       else ahead_limits.cap(vid, lane, pos, n_lane, v, decel, dt, allowed))
                 if vid in lc_help and merging.holds(vid, v, dt):
                     # SUMO's planned speed, lane-change advice included (see _Merging); for the
                     # merger itself only when it asks it to slow down.
                     planned = max(V.getSpeedWithoutTraCI(vid), 0.0)
                     if lc_help[vid] or planned < v:
                         cap = min(cap, planned)
-                if keep_right is not None:
+                if keep_right is not None and v >= _NoOvertakingRight.CONGESTED:
                     cap = min(cap, keep_right.cap(vid, type_of[vid], lane, pos, n_lane,
                                                   v, lim, dt, now, speeds, vtype_params,
                                                   type_of))
