@@ -749,7 +749,12 @@ class _LimitsAhead:
             if lim < cap:
                 # Two steps of margin: the server slows to the allowed speed at ≤ decel per step.
                 room = max(0.0, d + extra - 2.0 * v * dt)
-                cap = min(cap, math.sqrt(lim * lim + 2.0 * decel * room))
+                c = math.sqrt(lim * lim + 2.0 * decel * room)
+                if c * dt >= d + extra:
+                    # At that speed it would be on that lane within the step: its limit now (at
+                    # 1 s steps a car 3 m before a 3.5 m/s turn entered it at 3.7 m/s).
+                    c = lim
+                cap = min(cap, c)
         return cap
 
     def forget(self, vid: str) -> None:

@@ -241,6 +241,13 @@ class Scenarios(unittest.TestCase):
         self.assertGreaterEqual(learned["min_bumper_gap_m"], 2.5 - 1e-6)  # minGap kept
         self.assertLess(abs(learned["free_flow_speed_mps"] - sumo["free_flow_speed_mps"]),
                         0.05 * sumo["free_flow_speed_mps"])
+        # At 1 s steps too (a car 3 m before a 3.5 m/s turn entered it at 3.7 m/s before the
+        # limits ahead allowed for a whole step's travel).
+        (d / "grid_1s.sumocfg").write_text((d / "grid.sumocfg").read_text().replace(
+            '<step-length value="0.5"/>', '<step-length value="1.0"/>'))
+        s1 = self.run_scenario(str(d / "grid_1s.sumocfg"),
+                               "--fail-on", "collision,speed-limit,red-light,min-gap")
+        self.assertEqual(s1["dt_s"], 1.0)
 
     def test_exiting_vehicles_reach_the_off_ramp(self):
         # 30 % of the cars leave by an exit from the rightmost of 3 lanes: those on the other
