@@ -38,6 +38,7 @@ from __future__ import annotations
 import bisect
 import json
 import math
+import re
 import sys
 import time
 import xml.etree.ElementTree as ET
@@ -64,6 +65,8 @@ PRIORITY_LINKS = set("M")  # ... and the one that has priority over them (unsign
 FOE_VISIBILITY_M = 4.5  # m before a minor link's stop line from which its foes are seen (SUMO's
                         # default connection visibility for unprioritised links)
 HALT_LINKS = set("s=")  # link states that need a halt before entering: stop sign, all-way stop
+PERSON_MARGIN_M = 2.0   # m of a crossing either side of a vehicle's path kept free of persons
+_CROSSING = re.compile(r"^:.+_c\d+_\d+$")   # SUMO's ids of pedestrian crossing lanes
 YIELD_GAP_S = 1.0     # s kept between a driven vehicle on a minor link and a priority foe (SUMO's
                       # jmTimegapMinor default)
 SIGNAL_GREEN_MINOR = set("go")  # a permissive green, a blinking (off) light: yield
@@ -351,8 +354,11 @@ class _RightOfWay:
     the foes keep their speed. Only lanes with a minor link cost anything; stop signs (``s``) and
     all-way stops (``=``) are treated as yield signs."""
 
-    def __init__(self, E, L, edges, route: _Route, TL=None):
+    def __init__(self, E, L, edges, route: _Route, TL=None, P=None):
         self.L, self.route, self.TL = L, route, TL
+        self.E, self.P = E, P
+        self.walkers: dict[str, list[float]] = {}   # crossing lane → persons' positions, this step
+        self.walkers_step = None
         # Links controlled by a traffic light: via lane → (light, link index). Their state is
         # the light's, read each step; a permissive green ("g") must yield like "m".
         self.signal: dict[str, tuple[str, int]] = {}
@@ -507,6 +513,16 @@ class _RightOfWay:
         # YIELD_GAP_S before this vehicle's front gets there. One standing short of the conflict
         # area (waiting itself) does not.
         for f in inside:
+            if self.P is not None and _CROSSING.match(f):
+                # A pedestrian crossing in this vehicle's way: no entry while a person is on it
+                # within PERSON_MARGIN_M of this path (only in the path itself for a vehicle that
+                # can no longer stop at decel). Driven cars ran into 26 persons where SUMO's own
+                # ran into 9 on a generated grid with sidewalks and crossings.
+                (s_e, w_e), (s_f, w_f) = self._conflict(via, link_len, f)
+                margin = PERSON_MARGIN_M if gap > 0.0 else 0.0
+                if any(abs(p - s_f) < w_f + margin for p in self._walkers(f, now)):
+                    return max(0.0, d)
+                continue
             if self.L.getLastStepVehicleNumber(f) == 0:
                 continue
             (s_e, w_e), (s_f, w_f) = self._conflict(via, link_len, f)
@@ -569,6 +585,19 @@ class _RightOfWay:
                 if tf_in < t_out + gap and tf_out + behind > t_in:
                     return max(0.0, d)
         return math.inf
+
+    def _walkers(self, crossing: str, now: float) -> list[float]:
+        """Positions along ``crossing`` (a crossing lane) of the persons on it, once a step."""
+        if self.walkers_step != now:
+            self.walkers.clear()
+            self.walkers_step = now
+        got = self.walkers.get(crossing)
+        if got is None:
+            P = self.P
+            got = self.walkers[crossing] = [
+                P.getLanePosition(pid) for pid in self.E.getLastStepPersonIDs(
+                    crossing.rpartition("_")[0])]
+        return got
 
     def _second(self, via: str) -> tuple[str, str, float, str] | None:
         """For an internal lane that ends at an internal junction (a turn across the opposite
@@ -1101,7 +1130,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         edges = [e for e in E.getIDList() if not e.startswith(":")]
         route = _Route(V)
         # Built for SUMO-only runs too: the free-flow measure asks it which links yield.
-        row = _RightOfWay(E, L, edges, route, TL)
+        row = _RightOfWay(E, L, edges, route, TL, sumo.t.person)
         if not row.links:
             row = None
         ahead_limits = _LimitsAhead(V, L, E, route) if session is not None else None

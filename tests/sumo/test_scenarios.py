@@ -249,6 +249,49 @@ class Scenarios(unittest.TestCase):
                                "--fail-on", "collision,speed-limit,red-light,min-gap")
         self.assertEqual(s1["dt_s"], 1.0)
 
+    def test_pedestrian_crossings(self):
+        # A 3x3 grid of signalised junctions with sidewalks and pedestrian crossings, persons
+        # walking (randomTrips --pedestrians), cars and trucks driven: turning vehicles must wait
+        # for persons on the crossing in their way. Before the bridge looked at crossings the
+        # driven cars ran into 26 persons where SUMO's own cars ran into 9.
+        d = tmpdir("peds")
+        tools = Path(os.environ.get("SUMO_HOME", "/usr/share/sumo")) / "tools"
+        net = d / "p.net.xml"
+        p = subprocess.run(["netgenerate", "--grid", "--grid.number", "3", "--grid.length", "200",
+                            "--default.lanenumber", "1", "--default-junction-type",
+                            "traffic_light", "--sidewalks.guess", "--crossings.guess",
+                            "--no-turnarounds", "-o", str(net), "--no-warnings"],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn('function="crossing"', net.read_text())
+        (d / "types.add.xml").write_text("""<additional>
+    <vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" sigma="0.5" maxSpeed="50"
+           speedDev="0.1" emergencyDecel="9"><param key="platoon.driven" value="true"/></vType>
+    <vType id="truck" vClass="truck" length="12.0" minGap="2.5" accel="1.0" decel="4.0"
+           maxSpeed="25" speedDev="0.05"><param key="platoon.driven" value="true"/></vType>
+    <vTypeDistribution id="mix" vTypes="car truck" probabilities="0.85 0.15"/>
+</additional>
+""")
+        for args in (["-o", str(d / "ped.rou.xml"), "--pedestrians", "-p", "2", "--seed", "5"],
+                     ["-o", str(d / "car.trips.xml"), "-p", "3", "--seed", "3", "--fringe-factor",
+                      "5", "--additional-file", str(d / "types.add.xml"), "--prefix", "c",
+                      "--trip-attributes", 'type="mix" departLane="best" departSpeed="max"']):
+            p = subprocess.run([sys.executable, str(tools / "randomTrips.py"), "-n", str(net),
+                                "-e", "400", *args], capture_output=True, text=True)
+            self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "p.sumocfg").write_text(f"""<configuration>
+    <input><net-file value="{net}"/><route-files value="car.trips.xml,ped.rou.xml"/>
+        <additional-files value="types.add.xml"/></input>
+    <time><begin value="0"/><end value="600"/><step-length value="0.5"/></time>
+    <processing><collision.check-junctions value="true"/></processing>
+</configuration>
+""")
+        cfg = str(d / "p.sumocfg")
+        learned = self.run_scenario(cfg)
+        sumo = self.run_scenario(cfg, "--sumo-only")
+        self.assertGreater(learned["driven_vehicles"], 100)
+        self.assertLessEqual(learned["collisions"], sumo["collisions"], learned["collision_events"])
+
     def test_exiting_vehicles_reach_the_off_ramp(self):
         # 30 % of the cars leave by an exit from the rightmost of 3 lanes: those on the other
         # lanes must cross in time. SUMO slows a vehicle whose change has become urgent to fit a
