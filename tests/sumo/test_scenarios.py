@@ -17,6 +17,20 @@ from support import REPO, binary, run_bridge, tmpdir
 from platoon_bridge.server import LocalServer
 
 
+TOOLS = Path(os.environ.get("SUMO_HOME", "/usr/share/sumo")) / "tools"   # randomTrips.py
+
+# SUMO-default Krauss cars and 12 m trucks, both driven, 85/15 % ("mix"): the traffic of the
+# generated networks below.
+DEFAULT_CARS_AND_TRUCKS = """<additional>
+    <vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" sigma="0.5" maxSpeed="50"
+           speedDev="0.1" emergencyDecel="9"><param key="platoon.driven" value="true"/></vType>
+    <vType id="truck" vClass="truck" length="12.0" minGap="2.5" accel="1.0" decel="4.0"
+           maxSpeed="25" speedDev="0.05"><param key="platoon.driven" value="true"/></vType>
+    <vTypeDistribution id="mix" vTypes="car truck" probabilities="0.85 0.15"/>
+</additional>
+"""
+
+
 class Scenarios(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -198,28 +212,27 @@ class Scenarios(unittest.TestCase):
         self.assertGreater(learned["mean_speed_mps"], 0.93 * sumo["mean_speed_mps"])
         self.assertLessEqual(learned["teleports"], sumo["teleports"])
 
+    def generated_grid(self, net: Path, number: int, length: int, lanes: int,
+                       *extra: str) -> Path:
+        """netgenerate's grid of signalised junctions at ``net``, with DEFAULT_CARS_AND_TRUCKS
+        written beside it as types.add.xml."""
+        p = subprocess.run(["netgenerate", "--grid", "--grid.number", str(number),
+                            "--grid.length", str(length), "--default.lanenumber", str(lanes),
+                            "--default-junction-type", "traffic_light", *extra,
+                            "--no-turnarounds", "-o", str(net), "--no-warnings"],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (net.parent / "types.add.xml").write_text(DEFAULT_CARS_AND_TRUCKS)
+        return net
+
     def test_generated_grid_with_lights_and_trucks(self):
         # A road network nobody tuned for: netgenerate's 4x4 grid of signalised junctions (2
         # lanes, 300 m blocks), randomTrips' traffic (fixed seed) of SUMO-default Krauss cars
         # (decel 4.5, minGap 2.5) and trucks, both driven. Krauss counts a bumper gap below
         # minGap as a collision: before the safe speed kept minGap exactly, this run had 105.
         d = tmpdir("grid")
-        tools = Path(os.environ.get("SUMO_HOME", "/usr/share/sumo")) / "tools"
-        net = d / "grid.net.xml"
-        p = subprocess.run(["netgenerate", "--grid", "--grid.number", "4", "--grid.length", "300",
-                            "--default.lanenumber", "2", "--default-junction-type",
-                            "traffic_light", "--no-turnarounds", "-o", str(net),
-                            "--no-warnings"], capture_output=True, text=True)
-        self.assertEqual(p.returncode, 0, p.stderr)
-        (d / "types.add.xml").write_text("""<additional>
-    <vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" sigma="0.5" maxSpeed="50"
-           speedDev="0.1" emergencyDecel="9"><param key="platoon.driven" value="true"/></vType>
-    <vType id="truck" vClass="truck" length="12.0" minGap="2.5" accel="1.0" decel="4.0"
-           maxSpeed="25" speedDev="0.05"><param key="platoon.driven" value="true"/></vType>
-    <vTypeDistribution id="mix" vTypes="car truck" probabilities="0.85 0.15"/>
-</additional>
-""")
-        p = subprocess.run([sys.executable, str(tools / "randomTrips.py"), "-n", str(net), "-o",
+        net = self.generated_grid(d / "grid.net.xml", 4, 300, 2)
+        p = subprocess.run([sys.executable, str(TOOLS / "randomTrips.py"), "-n", str(net), "-o",
                             str(d / "trips.xml"), "-p", "1.2", "-e", "400", "--seed", "3",
                             "--fringe-factor", "5", "--additional-file", str(d / "types.add.xml"),
                             "--trip-attributes",
@@ -255,28 +268,14 @@ class Scenarios(unittest.TestCase):
         # for persons on the crossing in their way. Before the bridge looked at crossings the
         # driven cars ran into 26 persons where SUMO's own cars ran into 9.
         d = tmpdir("peds")
-        tools = Path(os.environ.get("SUMO_HOME", "/usr/share/sumo")) / "tools"
-        net = d / "p.net.xml"
-        p = subprocess.run(["netgenerate", "--grid", "--grid.number", "3", "--grid.length", "200",
-                            "--default.lanenumber", "1", "--default-junction-type",
-                            "traffic_light", "--sidewalks.guess", "--crossings.guess",
-                            "--no-turnarounds", "-o", str(net), "--no-warnings"],
-                           capture_output=True, text=True)
-        self.assertEqual(p.returncode, 0, p.stderr)
+        net = self.generated_grid(d / "p.net.xml", 3, 200, 1, "--sidewalks.guess",
+                                  "--crossings.guess")
         self.assertIn('function="crossing"', net.read_text())
-        (d / "types.add.xml").write_text("""<additional>
-    <vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" sigma="0.5" maxSpeed="50"
-           speedDev="0.1" emergencyDecel="9"><param key="platoon.driven" value="true"/></vType>
-    <vType id="truck" vClass="truck" length="12.0" minGap="2.5" accel="1.0" decel="4.0"
-           maxSpeed="25" speedDev="0.05"><param key="platoon.driven" value="true"/></vType>
-    <vTypeDistribution id="mix" vTypes="car truck" probabilities="0.85 0.15"/>
-</additional>
-""")
         for args in (["-o", str(d / "ped.rou.xml"), "--pedestrians", "-p", "2", "--seed", "5"],
                      ["-o", str(d / "car.trips.xml"), "-p", "3", "--seed", "3", "--fringe-factor",
                       "5", "--additional-file", str(d / "types.add.xml"), "--prefix", "c",
                       "--trip-attributes", 'type="mix" departLane="best" departSpeed="max"']):
-            p = subprocess.run([sys.executable, str(tools / "randomTrips.py"), "-n", str(net),
+            p = subprocess.run([sys.executable, str(TOOLS / "randomTrips.py"), "-n", str(net),
                                 "-e", "400", *args], capture_output=True, text=True)
             self.assertEqual(p.returncode, 0, p.stderr)
         (d / "p.sumocfg").write_text(f"""<configuration>
