@@ -19,11 +19,12 @@ reads and sends:
 
 Driven vehicles get speed mode 0, because SUMO's safe-speed check *is* the vType's own
 car-following model (with an IDM vType, speed mode 31 caps every answer at IDM's): the server's
-layer takes its place, with right of way at junctions without lights (``_RightOfWay``) and the
-limits ahead (``_LimitsAhead``). SUMO keeps their lane changing, and the speed advice of its lane-change model reaches them
-as a lower allowed speed: no overtaking on the right above 60 km/h (``_NoOvertakingRight``), making
-room for a vehicle that must merge (``_Merging``). The user's configuration stands: the step
-length (any: the model decides at its own dt), the collision action, teleports, warnings.
+layer takes its place, with right of way at junctions (``_RightOfWay``), the limits ahead
+(``_LimitsAhead``) and the vehicles' stops (``_Stops``). SUMO keeps their lane changing, and the
+speed advice of its lane-change model reaches them as a lower allowed speed: no overtaking on the
+right above 60 km/h (``_NoOvertakingRight``), making room for a vehicle that must merge and
+slowing an urgent merger (``_Merging``). The user's configuration stands: the step length (any:
+the model decides at its own dt), the collision action, teleports, warnings.
 
 Every run measures, for the vehicles of the driven vTypes (also in a ``--sumo-only`` run, where SUMO
 drives them, so that the two compare): collisions, speed-limit violations, red-light violations,
@@ -313,6 +314,35 @@ def _time_to(s: float, v: float, a: float, vmax: float) -> float:
     return t_up + (s - s_up) / vmax
 
 
+class _Lanes:
+    """What does not change about a lane during a run, read from SUMO once: its length, its
+    speed limit, the lanes its links lead to. Shared by the loop and the junction helpers."""
+
+    def __init__(self, L):
+        self.L = L
+        self.lengths: dict[str, float] = {}
+        self.limits: dict[str, float] = {}
+        self.next: dict[str, tuple[str, ...]] = {}
+
+    def length(self, lane: str) -> float:
+        n = self.lengths.get(lane)
+        if n is None:
+            n = self.lengths[lane] = self.L.getLength(lane)
+        return n
+
+    def max_speed(self, lane: str) -> float:
+        x = self.limits.get(lane)
+        if x is None:
+            x = self.limits[lane] = self.L.getMaxSpeed(lane)
+        return x
+
+    def successors(self, lane: str) -> tuple[str, ...]:
+        got = self.next.get(lane)
+        if got is None:
+            got = self.next[lane] = tuple(link[0] for link in self.L.getLinks(lane))
+        return got
+
+
 def _crossing(a, b) -> tuple[float, float] | None:
     """The first point where polyline ``a`` crosses polyline ``b`` (lists of (x, y)), as the
     distances along ``a`` and along ``b``; None if they do not cross (a common end, as in a merge
@@ -342,20 +372,25 @@ def _crossing(a, b) -> tuple[float, float] | None:
 
 
 class _RightOfWay:
-    """Right of way at junctions without traffic lights, for driven vehicles.
+    """Right of way at junctions, for driven vehicles.
 
     SUMO's own check is off for them (speed mode 0), so the bridge does what SUMO's junction
-    model does: no driven vehicle enters a junction while a conflicting internal lane is
-    occupied, and one on a minor link enters only if no foe with priority (the
-    vehicles on the foe lanes SUMO names for its connection, ``lane.getFoes``, and any vehicle
-    already on a conflicting junction-internal lane) arrives at the junction before this vehicle
-    has crossed it plus ``YIELD_GAP_S``; otherwise the junction's entry is a stop point. Arrival
-    and crossing times assume the vehicle accelerates at its accel up to its allowed speed and
-    the foes keep their speed. Only lanes with a minor link cost anything; stop signs (``s``) and
-    all-way stops (``=``) are treated as yield signs."""
+    model does, judging gaps at the conflict point of the two paths (``_conflict``): no driven
+    vehicle enters while a vehicle on a conflicting internal lane has not cleared the conflict
+    area YIELD_GAP_S before it gets there, or while a person on a crossing in its way is within
+    PERSON_MARGIN_M of its path. One on a link that must yield — unsignalised minor links
+    (``m``; stop signs ``s`` and all-way stops ``=`` after a halt) and permissive greens (``g``,
+    the light's state read each step) — approaches slowly enough to stop until FOE_VISIBILITY_M
+    from the line (not at lights), and enters only if each foe with priority on its own route
+    leaves the conflict area before it arrives or arrives YIELD_GAP_S after it has left, with
+    SUMO's impatience after waiting; a turn across the opposite stream enters when its first
+    part is free and yields at SUMO's waiting point inside the junction. Otherwise the entry (or
+    the waiting point) is a stop point. Arrival and crossing times assume the vehicle
+    accelerates at its accel up to its allowed speed and the foes keep their speed. Only lanes
+    with such links cost anything."""
 
-    def __init__(self, E, L, edges, route: _Route, TL=None, P=None):
-        self.L, self.route, self.TL = L, route, TL
+    def __init__(self, E, L, edges, route: _Route, lanes: _Lanes, TL=None, P=None):
+        self.L, self.route, self.lanes, self.TL = L, route, lanes, TL
         self.E, self.P = E, P
         self.walkers: dict[str, list[float]] = {}   # crossing lane → persons' positions, this step
         self.walkers_step = None
@@ -381,13 +416,10 @@ class _RightOfWay:
         self.states_step = None
         self.foes: dict[tuple[str, str], tuple[tuple[str, ...], tuple[str, ...]]] = {}
         self.seen: dict[str, list[tuple[str, float, float, float, float]]] = {}
-        self.lengths: dict[str, float] = {}
-        self.limits: dict[str, float] = {}
         self.accels: dict[str, float] = {}
         self.vias: dict[str, dict[str, str]] = {}
         self.statics: dict[str, dict[str, str]] = {}
         self.seconds: dict[str, tuple[str, str, float, str] | None] = {}
-        self.targets: dict[str, str] = {}
         self.conflicts: dict[tuple[str, str], tuple[tuple[float, float], tuple[float, float]]] = {}
         self.wait: dict[str, float] = {}
         self.halted: dict[str, str] = {}  # vehicle → the lane at whose end it last halted
@@ -401,7 +433,7 @@ class _RightOfWay:
             self.step = now
         got = self.seen.get(lane)
         if got is None:
-            n = self.L.getLength(lane)
+            n = self.lanes.length(lane)
             got = self.seen[lane] = [(f, n - V.getLanePosition(f), V.getSpeed(f), V.getDecel(f),
                                       V.getLength(f))
                                      for f in self.L.getLastStepVehicleIDs(lane)]
@@ -468,7 +500,7 @@ class _RightOfWay:
                 return first
             via2, state2, len2, _to = turn
             foes2 = self._turn_foes(via, via2)
-            return self._decide(V, vid, lane, d + self._length(via), v, allowed, lim, now, dt,
+            return self._decide(V, vid, lane, d + self.lanes.length(via), v, allowed, lim, now, dt,
                                 via2, state2 if state2 in MINOR_LINKS else "m", len2, *foes2,
                                 crawl=not signalised)
         if not via:
@@ -527,8 +559,8 @@ class _RightOfWay:
                 continue
             (s_e, w_e), (s_f, w_f) = self._conflict(via, link_len, f)
             t_in, _ = window(s_e - w_e, s_e + w_e)
-            n = self._length(f)
-            vmax_f = self._limit(f)
+            n = self.lanes.length(f)
+            vmax_f = self.lanes.max_speed(f)
             for fid, df, vf, _bf, lf in self._vehicles(V, f, now):
                 front = n - df
                 if front - lf > s_f + w_f:
@@ -608,7 +640,7 @@ class _RightOfWay:
             got = None
             for (to, _p, _o, _h, v2, st, _d, _l) in self.L.getLinks(via):
                 if v2:
-                    got = (v2, st, self._length(v2), to)
+                    got = (v2, st, self.lanes.length(v2), to)
             self.seconds[via] = got
         return got
 
@@ -625,23 +657,11 @@ class _RightOfWay:
             st = self.states[sig[0]] = self.TL.getRedYellowGreenState(sig[0])
         return st[sig[1]] if 0 <= sig[1] < len(st) else static
 
-    def _limit(self, lane: str) -> float:
-        x = self.limits.get(lane)
-        if x is None:
-            x = self.limits[lane] = self.L.getMaxSpeed(lane)
-        return x
-
     def _accel(self, V, vid: str) -> float:
         x = self.accels.get(vid)
         if x is None:
             x = self.accels[vid] = V.getAccel(vid)
         return x
-
-    def _length(self, lane: str) -> float:
-        n = self.lengths.get(lane)
-        if n is None:
-            n = self.lengths[lane] = self.L.getLength(lane)
-        return n
 
     def _has_priority(self, f: str, f_via: str | None, inside: tuple[str, ...],
                       now: float) -> bool:
@@ -669,11 +689,8 @@ class _RightOfWay:
         return m.get(nxt) or None
 
     def _target(self, via: str) -> str | None:
-        t = self.targets.get(via)
-        if t is None:
-            links = self.L.getLinks(via)
-            t = self.targets[via] = links[0][0] if links else ""
-        return t or None
+        nxt = self.lanes.successors(via)
+        return nxt[0] if nxt else None
 
     def _conflict(self, via: str, link_len: float, foe_via: str
                   ) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -686,7 +703,7 @@ class _RightOfWay:
         got = self.conflicts.get(key)
         if got is None:
             hit = _crossing(self.L.getShape(via), self.L.getShape(foe_via))
-            n_f = self._length(foe_via)
+            n_f = self.lanes.length(foe_via)
             if hit is None:
                 got = ((link_len / 2, link_len / 2), (n_f / 2, n_f / 2))
             else:
@@ -722,17 +739,10 @@ class _LimitsAhead:
     vehicle can still slow at its decel to that lane's allowed speed (limit × speedFactor,
     ≤ maxSpeed) by the time it gets there; the server receives the lowest as the allowed speed."""
 
-    def __init__(self, V, L, E, route: _Route):
-        self.V, self.L, self.E, self.route = V, L, E, route
-        self.limit: dict[str, float] = {}
+    def __init__(self, V, L, E, route: _Route, lanes: _Lanes):
+        self.V, self.L, self.E, self.route, self.lanes = V, L, E, route, lanes
         self.ahead: dict[tuple[str, str | None], list[tuple[float, str]]] = {}
         self.vehicle: dict[str, tuple[float, float]] = {}
-
-    def _limit(self, lane: str) -> float:
-        x = self.limit.get(lane)
-        if x is None:
-            x = self.limit[lane] = self.L.getMaxSpeed(lane)
-        return x
 
     def cap(self, vid: str, lane: str, pos: float, lane_len: float, v: float, decel: float,
             dt: float, allowed: float) -> float:
@@ -774,7 +784,7 @@ class _LimitsAhead:
         factor, vmax = f
         cap = allowed
         for extra, ln in ahead:
-            lim = min(vmax, self._limit(ln) * factor)
+            lim = min(vmax, self.lanes.max_speed(ln) * factor)
             if lim < cap:
                 # Two steps of margin: the server slows to the allowed speed at ≤ decel per step.
                 room = max(0.0, d + extra - 2.0 * v * dt)
@@ -1011,14 +1021,6 @@ class _Stops:
         self.released.discard(vid)
 
 
-def _successors(L, lane: str, cache: dict) -> tuple[str, ...]:
-    """The lanes a (junction-internal) lane leads to, read once per lane."""
-    got = cache.get(lane)
-    if got is None:
-        got = cache[lane] = tuple(link[0] for link in L.getLinks(lane))
-    return got
-
-
 def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
     """Where each edge starts along the network, and the loop's length, when the network's edges
     form one closed loop (a ring road: each edge leads to exactly one edge, and following them
@@ -1082,8 +1084,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     last_speed: dict[str, float] = {}
     last_tls: dict[str, tuple] = {}
     edge_of: dict[str, str] = {}
-    lane_len: dict[str, float] = {}
-    succ_cache: dict[str, tuple[str, ...]] = {}
+    lanes = _Lanes(L)
     committed: set[tuple] = set()
     TL = sumo.t.trafficlight
     # The next switch of each light, read once per light and step (committed vehicles only).
@@ -1130,11 +1131,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         edges = [e for e in E.getIDList() if not e.startswith(":")]
         route = _Route(V)
         # Built for SUMO-only runs too: the free-flow measure asks it which links yield.
-        row = _RightOfWay(E, L, edges, route, TL, sumo.t.person)
+        row = _RightOfWay(E, L, edges, route, lanes, TL, sumo.t.person)
         if not row.links:
             row = None
-        ahead_limits = _LimitsAhead(V, L, E, route) if session is not None else None
+        ahead_limits = _LimitsAhead(V, L, E, route, lanes) if session is not None else None
         merging = _Merging(V) if session is not None else None
+        # Mergers need a second lane: on single-lane networks no blinker is read.
+        multi_lane = any(E.getLaneNumber(e) > 1 for e in edges)
         stops_of = _Stops(V) if session is not None else None
         keep_right = (_NoOvertakingRight(V, T, L, E)
                       if session is not None and not _lefthand(cfg) else None)
@@ -1154,12 +1157,6 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     res.loop = ring
     if ring:
         res.x_len = C
-
-    def lane_length(lane: str) -> float:
-        n = lane_len.get(lane)
-        if n is None:
-            n = lane_len[lane] = L.getLength(lane)
-        return n
 
     while True:
         ts = time.perf_counter()
@@ -1246,7 +1243,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             ids = V.getIDList()
             prev_speeds, speeds = speeds, {}
             lc_help: dict[str, bool] = {}   # driven vehicle → whether it helps a merger
-            see = merging is not None and not sumo_driven
+            see = merging is not None and multi_lane and not sumo_driven
             get_signals = V.getSignals
             for vid in ids:
                 v = speeds[vid] = V.getSpeed(vid)
@@ -1290,7 +1287,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 allowed = get_allowed(vid)
                 lead = get_leader(vid, LOOKAHEAD)
                 lane, pos = get_lane(vid), get_pos(vid)
-                n_lane = lane_len.get(lane) or lane_length(lane)
+                n_lane = lanes.length(lane)
                 stop, tls, pass_d, pass_t = _stop_distance(
                     V, vid, v, lim, lane, pos, n_lane, committed, dt, has_tls, now,
                     next_switch, upcoming if drive and vid in ctrl_set else None, route)
@@ -1344,7 +1341,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 if has and lane.startswith(":"):
                     llane = V.getLaneID(lead[0])
                     foe_inside = (llane.startswith(":") and llane != lane
-                                  and llane not in _successors(L, lane, succ_cache))
+                                  and llane not in lanes.successors(lane))
                 elif has:
                     # getLeader also returns a vehicle crossing the junction ahead on a foe path
                     # (SUMO's "link leader", at a gap that is not a bumper gap along this lane):
