@@ -3,7 +3,9 @@
 # $PLATOON_DATA_DIR):
 #   1. every Rust test of the workspace, unit and whole-system (the server on loopback);
 #   2. the SUMO bridge's tests: real Debian SUMO and a real `platoon serve` (scripts/sumo_tests.sh
-#      installs the Debian packages it needs when they are missing).
+#      installs the Debian packages it needs when they are missing);
+#   3. the bridge as an installed package (scripts/package_tests.sh): `pip install ./sumo_scenarios`
+#      in a fresh venv with Debian's SUMO and in one with PyPI's, replay + exactness proof in each.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-/var/tmp/platoon-target}"
@@ -13,3 +15,4 @@ cargo test --workspace --locked --features platoon-cli/train
 # an older release build that may sit in the same target folder.
 export PLATOON_BIN="$CARGO_TARGET_DIR/debug/platoon"
 bash scripts/sumo_tests.sh
+bash scripts/package_tests.sh

@@ -153,7 +153,8 @@ def cmd_scenario(a) -> int:
                                leader_length_as=a.leader_length_as)
     summary = scenario.write_outputs(a.out, res)
     scenario.print_summary(summary)
-    print(f"wrote {a.out}/{{summary.json,timespace.png}}")
+    files = "summary.json" + (",timespace.png" if "file" in summary.get("timespace", {}) else "")
+    print(f"wrote {a.out}/{{{files}}}")
     if not a.sumo_only and res.driven_vehicles == 0 and not a.allow_no_driven:
         raise UsageError(f"{cfg.name}: no vehicle was driven by the server (driven vTypes: "
                          f"{', '.join(res.driven_types) or 'none'}; mark a vType with "
@@ -184,7 +185,8 @@ def cmd_suite(a) -> int:
 
 def cmd_regress(a) -> int:
     from . import regress
-    baseline = regress.load_baseline(a.baseline)
+    from .resources import shipped
+    baseline = regress.load_baseline(a.baseline or shipped("baselines") / "i80-lane2.int-lstm.json")
     if a.split is None:
         a.split = baseline.get("split", "i80-lane2")
     m = run_replay(a, log=lambda s: print(s, file=sys.stderr))
@@ -222,7 +224,10 @@ def cmd_stubs(a) -> int:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python3 -m platoon_bridge",
+    # `platoon-bridge` when run as the installed console script.
+    prog = ("platoon-bridge" if Path(sys.argv[0]).name == "platoon-bridge"
+            else "python3 -m platoon_bridge")
+    p = argparse.ArgumentParser(prog=prog,
                                 description="Drive SUMO vehicles with the platoon car-following "
                                             "server (gRPC).")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -275,7 +280,8 @@ def main(argv=None) -> int:
     _server_args(g)
     _replay_args(g)
     g.set_defaults(split=None)
-    g.add_argument("--baseline", type=Path, required=True)
+    g.add_argument("--baseline", type=Path,
+                   help="baseline metrics.json (default: the shipped i80-lane2.int-lstm.json)")
     g.add_argument("--out", type=Path, required=True, help="folder for the replay outputs")
     g.add_argument("--junit", type=Path, help="JUnit XML file (default OUT/regress.junit.xml)")
     g.add_argument("--report", type=Path, help="markdown report (default OUT/regress.md)")

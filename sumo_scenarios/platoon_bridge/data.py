@@ -21,9 +21,10 @@ from __future__ import annotations
 import csv
 import gzip
 import io
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from .resources import default_data_dir
 
 MIN_PLAUSIBLE_SPACING = 4.0
 MAX_PLAUSIBLE_ACCEL = 8.0
@@ -77,15 +78,6 @@ class Window:
 
     def length(self, i: int) -> float:
         return self.lengths[i] if self.lengths[i] is not None else DEFAULT_VEHICLE_LENGTH
-
-
-def default_data_dir() -> Path:
-    """``$PLATOON_DATA_DIR``, else ``../shared/data`` relative to the repository root."""
-    env = os.environ.get("PLATOON_DATA_DIR")
-    if env:
-        return Path(env)
-    repo = Path(__file__).resolve().parents[2]
-    return repo.parent / "shared" / "data"
 
 
 def _open_text(path: Path):

@@ -1,9 +1,8 @@
-"""Plots without plotting libraries: SVG line charts and PNG rasters (zlib + struct)."""
+"""Plots: SVG line charts written by hand (no plotting library) and the time-space diagram as
+PNG (matplotlib, optional: ``platoon-bridge[plots]`` or Debian's python3-matplotlib)."""
 
 from __future__ import annotations
 
-import struct
-import zlib
 from html import escape
 
 COLOURS = ["#000000", "#1f77b4", "#d62728", "#2ca02c", "#9467bd"]
@@ -95,15 +94,10 @@ def speed_colour(v: float, vmax: float) -> tuple[int, int, int]:
     return int(220 - 380 * (f - 0.5)), 220, 40
 
 
-def png(width: int, height: int, pixels: bytearray) -> bytes:
-    """An RGB PNG from ``pixels`` (row-major, 3 bytes per pixel, top row first)."""
-    raw = b"".join(b"\x00" + bytes(pixels[y * width * 3:(y + 1) * width * 3]) for y in range(height))
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
-
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
-            + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
+def have_matplotlib() -> bool:
+    """Whether the time-space diagram can be drawn (matplotlib is optional)."""
+    import importlib.util
+    return importlib.util.find_spec("matplotlib") is not None
 
 
 def time_space_png(samples: list[tuple[float, float, float]], t_end: float, x_len: float,

@@ -38,10 +38,10 @@ from .client import IdMap, Session
 from .data import Window
 from .errors import ServerLost, SumoError
 from .output import write_atomically
+from .resources import shipped
 from .sim import Sumo
 
-SCENARIOS = Path(__file__).resolve().parents[1]
-NETWORK = SCENARIOS / "networks" / "i80.net.xml"
+NETWORK = shipped("networks") / "i80.net.xml"
 LANE_INDEX = 4  # NGSIM lane 2 on a 6-lane edge (lane 1 = leftmost = index 5)
 START_POS = 30.0  # where the last follower starts, m
 IDM = dict(accel=1.4, decel=2.0, tau=1.5, minGap=2.0, delta=4)
@@ -67,6 +67,7 @@ class ReplayResult:
     runs: list[WindowRun]
     model: dict
     backend: str
+    sumo_version: str
     wall_s: float
     steps: int
     server_calls: int
@@ -248,7 +249,7 @@ def _run(sumo: Sumo, windows, ids, session, dt, n_samp, idm, on_server_loss, log
     if session is not None:
         m = session.model
         model = {"name": m.name, "content_hash": m.content_hash, "kind": m.kind, "dt_s": m.dt_s}
-    return ReplayResult(runs, model, sumo.backend, wall, steps,
+    return ReplayResult(runs, model, sumo.backend, sumo.version, wall, steps,
                         session.calls if session else 0, session.call_s if session else 0.0,
                         server_lost)
 
@@ -288,6 +289,7 @@ def score(result: ReplayResult, split: str) -> dict:
     out["complete"] = result.server_lost is None
     out["server_lost"] = result.server_lost
     out["backend"] = result.backend
+    out["sumo_version"] = result.sumo_version
     out["dt_s"] = runs[0].window.dt if runs else None
     out["timing"] = {"wall_s": result.wall_s, "sim_steps": result.steps,
                      "server_calls": result.server_calls, "server_s": result.server_s}

@@ -49,9 +49,10 @@ from pathlib import Path
 from .client import IdMap, Session
 from .errors import ServerLost, UsageError
 from .output import write_atomically, write_bytes_atomically
+from .resources import shipped
 from .sim import NEUTRAL_FLAGS, Sumo
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = shipped("scenarios")
 SHIPPED = {p.parent.name: p for p in sorted(SCENARIOS.glob("*/*.sumocfg"))}
 LOOKAHEAD = 250.0
 FREE_GAP = 150.0    # m: a vehicle without a leader this close drives freely (free-flow speed)
@@ -124,6 +125,7 @@ def step_length(cfg: Path) -> float:
 class ScenarioResult:
     config: Path
     backend: str
+    sumo_version: str
     driven_types: list[str]
     dt: float
     end: float
@@ -1068,7 +1070,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     if session is not None:
         m = session.model
         model = {"name": m.name, "content_hash": m.content_hash, "kind": m.kind}
-    res = ScenarioResult(cfg, sumo.backend, sorted(driven_types), dt, end, model,
+    res = ScenarioResult(cfg, sumo.backend, sumo.version, sorted(driven_types), dt, end, model,
                          observed_types=sorted(observed))
     idmap = IdMap()
     vtype_params = _Types(T)
@@ -1483,7 +1485,7 @@ def summary(res: ScenarioResult) -> dict:
     hours = max(res.steps * res.dt, 1e-9) / 3600.0
     flows = {e: n / hours for e, n in sorted(res.edge_entries.items())}
     return {
-        "config": str(res.config), "backend": res.backend,
+        "config": str(res.config), "backend": res.backend, "sumo_version": res.sumo_version,
         "model": res.model.get("name", "sumo (no server)"),
         "model_content_hash": res.model.get("content_hash"),
         "driven_vtypes": res.driven_types, "observed_vtypes": res.observed_types,
@@ -1543,7 +1545,11 @@ def write_outputs(out: Path, res: ScenarioResult) -> dict:
     from . import plots
     out.mkdir(parents=True, exist_ok=True)
     s = summary(res)
-    if res.samples:
+    if res.samples and not plots.have_matplotlib():
+        s["timespace"] = {"skipped": "matplotlib is not installed (apt-get install "
+                                     "python3-matplotlib, or pip install 'platoon-bridge[plots]')"}
+        print(f"platoon_bridge: no timespace.png: {s['timespace']['skipped']}", file=sys.stderr)
+    elif res.samples:
         vmax = max(v for _, _, v in res.samples) or 1.0
         ring = res.loop
         ylabel = "position along the ring (m)" if ring else "network x coordinate (m)"
@@ -1564,7 +1570,7 @@ def write_outputs(out: Path, res: ScenarioResult) -> dict:
 
 def print_summary(s: dict) -> None:
     print(f"{Path(s['config']).name}: model {s['model']} driving {s['driven_vtypes'] or 'nothing'} "
-          f"({s['backend']}, step {s['dt_s']:g} s)")
+          f"({s['backend']}, {s['sumo_version']}, step {s['dt_s']:g} s)")
     print(f"  steps {s['steps']}, departed {s['departed']}, arrived {s['arrived']}, "
           f"driven {s['driven_vehicles']}")
     ff = s["free_flow_speed_mps"]

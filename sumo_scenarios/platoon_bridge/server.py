@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from .errors import UsageError
+from .resources import checkout
 
 _READY = re.compile(r"^listening grpc=(\S+) metrics=(\S+)")
 
@@ -50,7 +51,9 @@ class LocalServer:
         self.model = model
         self.extra = list(extra)
         self.ready_timeout = ready_timeout
-        self.cwd = cwd or Path(__file__).resolve().parents[2]  # the repository (models/ is there)
+        # In a checkout the repository (relative model paths as in the README); an installed
+        # copy runs the server in the caller's working directory.
+        self.cwd = cwd or checkout()
         self.proc: subprocess.Popen | None = None
         self.address: str | None = None
         self.stderr_path: Path | None = None

@@ -5,7 +5,9 @@ exception is turned into :class:`SumoError`."""
 from __future__ import annotations
 
 import contextlib
+import os
 import shutil
+from pathlib import Path
 
 from .errors import SumoError
 
@@ -23,16 +25,32 @@ NEUTRAL_FLAGS = ["--no-step-log", "true", "--duration-log.disable", "true",
                  "--xml-validation", "never", "--xml-validation.net", "never"]
 
 
+def sumo_binary(name: str) -> str:
+    """The SUMO program ``name`` (``sumo``, ``sumo-gui``): PyPI's when the ``eclipse-sumo``
+    package is installed (it matches PyPI's traci and libsumo), else ``$SUMO_HOME/bin``, else
+    PATH (Debian's ``/usr/bin/sumo``)."""
+    dirs = []
+    with contextlib.suppress(ImportError):
+        import sumo  # eclipse-sumo from PyPI
+        dirs.append(Path(sumo.SUMO_HOME) / "bin")
+    if os.environ.get("SUMO_HOME"):
+        dirs.append(Path(os.environ["SUMO_HOME"]) / "bin")
+    for d in dirs:
+        if (d / name).is_file() and os.access(d / name, os.X_OK):
+            return str(d / name)
+    found = shutil.which(name)
+    if found is None:
+        raise SumoError(f"`{name}` not found (apt-get install sumo, or pip install eclipse-sumo)")
+    return found
+
+
 class Sumo:
     """A running simulation. ``self.t`` is the backend module (``libsumo`` or ``traci``)."""
 
     def __init__(self, args: list[str], use_traci: bool = False, gui: bool = False,
                  base_flags: list[str] = BASE_FLAGS):
         self.use_traci = use_traci
-        binary = "sumo-gui" if gui else "sumo"
-        if shutil.which(binary) is None:
-            raise SumoError(f"`{binary}` not found on PATH (apt-get install sumo)")
-        cmd = [binary, *base_flags, *args]
+        cmd = [sumo_binary("sumo-gui" if gui else "sumo"), *base_flags, *args]
         if use_traci:
             import traci
             import traci.exceptions as tex
@@ -47,6 +65,9 @@ class Sumo:
         with self.guard("starting SUMO"):
             self.t.start(cmd)
         self.started = True
+        with self.guard("getVersion"):
+            # (API level, "SUMO 1.15.0"): which SUMO ran, for the outputs.
+            self.version = str(self.t.getVersion()[1])
 
     @property
     def backend(self) -> str:

@@ -13,15 +13,22 @@ import os
 import subprocess
 import sys
 import tempfile
-import unittest
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 SCEN = REPO / "sumo_scenarios"
-if str(SCEN) not in sys.path:
+# PLATOON_BRIDGE_INSTALLED=1 (scripts/package_tests.sh): test the copy `pip install
+# ./sumo_scenarios` installed in the running venv, not the checkout's, and its `platoon-bridge`
+# command line.
+INSTALLED = os.environ.get("PLATOON_BRIDGE_INSTALLED") == "1"
+if not INSTALLED and str(SCEN) not in sys.path:
     sys.path.insert(0, str(SCEN))
 
 from platoon_bridge import server as _server  # noqa: E402
+
+if INSTALLED and Path(_server.__file__).resolve().is_relative_to(REPO):
+    raise RuntimeError(f"PLATOON_BRIDGE_INSTALLED=1 but platoon_bridge was imported from the "
+                       f"checkout ({_server.__file__}); run from a venv with the package installed")
 
 
 def binary() -> Path:
@@ -51,9 +58,15 @@ def tmpdir(name: str) -> Path:
 
 
 def run_bridge(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-    """`python3 -m platoon_bridge ARGS` as a subprocess (the user's command line)."""
-    env = dict(os.environ, PYTHONPATH=str(SCEN))
-    return subprocess.run([sys.executable, "-m", "platoon_bridge", *args], cwd=REPO, env=env,
+    """`python3 -m platoon_bridge ARGS` as a subprocess (the user's command line; the installed
+    `platoon-bridge` script under PLATOON_BRIDGE_INSTALLED=1)."""
+    if INSTALLED:
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        cmd = [str(Path(sys.executable).parent / "platoon-bridge")]
+    else:
+        env = dict(os.environ, PYTHONPATH=str(SCEN))
+        cmd = [sys.executable, "-m", "platoon_bridge"]
+    return subprocess.run([*cmd, *args], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=timeout)
 
 

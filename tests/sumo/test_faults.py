@@ -7,7 +7,7 @@ import json
 import socket
 import unittest
 
-from support import SCEN, binary, data_dir, run_bridge, tmpdir
+from support import binary, data_dir, run_bridge, tmpdir
 
 from platoon_bridge import __main__ as cli
 from platoon_bridge import errors
