@@ -4,10 +4,11 @@ use anyhow::{Context, Result, bail};
 use platoon_core::{CarFollowingModel, Idm, Metres};
 use std::path::{Path, PathBuf};
 
-/// Length assumed for a vehicle whose source gives none: 4.7 m, the mean length of the 36
-/// vehicles of the EMD-reconstructed I-80 spans (`ngsim_i80_emd_durraniu`), the one I-80
-/// processing that publishes lengths. Only models that use the bumper gap (IDM) depend on it.
-pub const DEFAULT_VEHICLE_LENGTH: Metres = Metres(4.7);
+/// Length assumed for a vehicle whose source gives none: [`platoon_core::DEFAULT_LEADER_LENGTH`]
+/// (4.7 m, the mean length of the 36 vehicles of the EMD-reconstructed I-80 spans,
+/// `ngsim_i80_emd_durraniu`, the one I-80 processing that publishes lengths). Only models that
+/// use the bumper gap (IDM) depend on it.
+pub const DEFAULT_VEHICLE_LENGTH: Metres = platoon_core::DEFAULT_LEADER_LENGTH;
 
 /// The model shipped with the project (the default of `serve` and the bridge).
 pub const SHIPPED_MODEL: &str = "int-lstm";

@@ -1,39 +1,75 @@
 //! The drop-in columns of a `StepRequest` (vehicle limits and stop points): validation and the
 //! per-vehicle [`Situation`] that `platoon_core::drive` decides on.
 
+use crate::error::SessionError;
 use crate::pb::StepRequest;
 use platoon_core::{
     FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared, PassPoint, Seconds, Situation,
     VehicleLimits,
 };
-use tonic::Status;
 
-/// The drop-in arrays, by name, with the rule each value must meet.
-fn columns(req: &StepRequest) -> [(&'static str, &[f64], Rule); 10] {
-    [
-        ("allowed_speed_mps", &req.allowed_speed_mps, Rule::Positive),
-        ("max_accel_mps2", &req.max_accel_mps2, Rule::Positive),
-        ("decel_mps2", &req.decel_mps2, Rule::Positive),
-        (
-            "emergency_decel_mps2",
-            &req.emergency_decel_mps2,
-            Rule::Positive,
-        ),
-        ("min_gap_m", &req.min_gap_m, Rule::NonNegative),
-        ("time_headway_s", &req.time_headway_s, Rule::Positive),
-        ("leader_decel_mps2", &req.leader_decel_mps2, Rule::Positive),
-        (
-            "stop_distance_m",
-            &req.stop_distance_m,
-            Rule::NonNegativeOrInf,
-        ),
-        (
-            "pass_distance_m",
-            &req.pass_distance_m,
-            Rule::NonNegativeOrInf,
-        ),
-        ("pass_time_s", &req.pass_time_s, Rule::PositiveOrInf),
-    ]
+/// The drop-in columns of one step, moved out of the request: each empty (every vehicle takes
+/// [`VehicleLimits::PAPER_CAR`]'s value, or none for the stop and pass points) or one value per
+/// vehicle, in request order. Checked by [`DropInColumns::validate`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DropInColumns {
+    allowed_speed_mps: Vec<f64>,
+    max_accel_mps2: Vec<f64>,
+    decel_mps2: Vec<f64>,
+    emergency_decel_mps2: Vec<f64>,
+    min_gap_m: Vec<f64>,
+    time_headway_s: Vec<f64>,
+    leader_decel_mps2: Vec<f64>,
+    stop_distance_m: Vec<f64>,
+    pass_distance_m: Vec<f64>,
+    pass_time_s: Vec<f64>,
+}
+
+impl DropInColumns {
+    /// Moves the drop-in columns out of `req` (no copy).
+    pub(crate) fn take(req: &mut StepRequest) -> Self {
+        use std::mem::take;
+        Self {
+            allowed_speed_mps: take(&mut req.allowed_speed_mps),
+            max_accel_mps2: take(&mut req.max_accel_mps2),
+            decel_mps2: take(&mut req.decel_mps2),
+            emergency_decel_mps2: take(&mut req.emergency_decel_mps2),
+            min_gap_m: take(&mut req.min_gap_m),
+            time_headway_s: take(&mut req.time_headway_s),
+            leader_decel_mps2: take(&mut req.leader_decel_mps2),
+            stop_distance_m: take(&mut req.stop_distance_m),
+            pass_distance_m: take(&mut req.pass_distance_m),
+            pass_time_s: take(&mut req.pass_time_s),
+        }
+    }
+
+    /// The arrays, by their proto names, with the rule each value must meet.
+    fn columns(&self) -> [(&'static str, &[f64], Rule); 10] {
+        [
+            ("allowed_speed_mps", &self.allowed_speed_mps, Rule::Positive),
+            ("max_accel_mps2", &self.max_accel_mps2, Rule::Positive),
+            ("decel_mps2", &self.decel_mps2, Rule::Positive),
+            (
+                "emergency_decel_mps2",
+                &self.emergency_decel_mps2,
+                Rule::Positive,
+            ),
+            ("min_gap_m", &self.min_gap_m, Rule::NonNegative),
+            ("time_headway_s", &self.time_headway_s, Rule::Positive),
+            ("leader_decel_mps2", &self.leader_decel_mps2, Rule::Positive),
+            (
+                "stop_distance_m",
+                &self.stop_distance_m,
+                Rule::NonNegativeOrInf,
+            ),
+            (
+                "pass_distance_m",
+                &self.pass_distance_m,
+                Rule::NonNegativeOrInf,
+            ),
+            ("pass_time_s", &self.pass_time_s, Rule::PositiveOrInf),
+        ]
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -63,79 +99,79 @@ impl Rule {
     }
 }
 
-/// Checks every drop-in array: empty or one value per vehicle, each value valid, and
-/// emergency decel ≥ decel where both are given.
-pub(crate) fn validate(req: &StepRequest, n: usize) -> Result<(), Status> {
-    for (name, values, rule) in columns(req) {
-        if !values.is_empty() && values.len() != n {
-            return Err(Status::invalid_argument(format!(
-                "{name} has {} values but vehicle_ids has {n}: give one per vehicle or none",
-                values.len()
-            )));
+impl DropInColumns {
+    /// Checks every array: empty or one value per vehicle, each value valid, and emergency
+    /// decel ≥ decel where both are given.
+    pub(crate) fn validate(&self, n: usize) -> Result<(), SessionError> {
+        for (field, values, rule) in self.columns() {
+            if !values.is_empty() && values.len() != n {
+                return Err(SessionError::NotOnePerVehicle {
+                    field,
+                    len: values.len(),
+                    n,
+                });
+            }
+            if let Some((index, x)) = values.iter().enumerate().find(|(_, x)| !rule.ok(**x)) {
+                return Err(SessionError::BadValue {
+                    field,
+                    index,
+                    value: *x,
+                    need: rule.need(),
+                });
+            }
         }
-        if let Some((i, x)) = values.iter().enumerate().find(|(_, x)| !rule.ok(**x)) {
-            return Err(Status::invalid_argument(format!(
-                "{name}[{i}] = {}: must be {}",
-                crate::bounded_number(*x),
-                rule.need()
-            )));
+        for index in 0..n {
+            let limits = self.limits(index);
+            if limits.emergency_decel.get() < limits.decel.get() {
+                return Err(SessionError::EmergencyBelowDecel {
+                    index,
+                    emergency: limits.emergency_decel.get(),
+                    decel: limits.decel.get(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Vehicle `i`'s limits; fields not sent take [`VehicleLimits::PAPER_CAR`]'s values.
+    pub(crate) fn limits(&self, i: usize) -> VehicleLimits {
+        let d = VehicleLimits::PAPER_CAR;
+        VehicleLimits {
+            allowed_speed: at(&self.allowed_speed_mps, i).map_or(d.allowed_speed, MetresPerSecond),
+            accel: at(&self.max_accel_mps2, i).map_or(d.accel, MetresPerSecondSquared),
+            decel: at(&self.decel_mps2, i).map_or(d.decel, MetresPerSecondSquared),
+            emergency_decel: at(&self.emergency_decel_mps2, i)
+                .map_or(d.emergency_decel, MetresPerSecondSquared),
+            min_gap: at(&self.min_gap_m, i).map_or(d.min_gap, Metres),
+            time_headway: at(&self.time_headway_s, i).map_or(d.time_headway, Seconds),
         }
     }
-    for i in 0..n {
-        let limits = limits(req, i);
-        if limits.emergency_decel.get() < limits.decel.get() {
-            return Err(Status::invalid_argument(format!(
-                "emergency_decel_mps2[{i}] = {} is below decel_mps2[{i}] = {}",
-                limits.emergency_decel.get(),
-                limits.decel.get()
-            )));
+
+    /// Vehicle `i`'s situation, from its (validated) inputs.
+    pub(crate) fn situation(&self, i: usize, input: FollowerInput, has_leader: bool) -> Situation {
+        let limits = self.limits(i);
+        Situation {
+            input,
+            has_leader,
+            leader_decel: at(&self.leader_decel_mps2, i)
+                .map_or(limits.decel, MetresPerSecondSquared),
+            stop_distance: at(&self.stop_distance_m, i)
+                .filter(|d| d.is_finite())
+                .map(Metres),
+            pass_by: match (at(&self.pass_distance_m, i), at(&self.pass_time_s, i)) {
+                (Some(d), Some(t)) if d.is_finite() && t.is_finite() => Some(PassPoint {
+                    distance: Metres(d),
+                    time: Seconds(t),
+                }),
+                _ => None,
+            },
+            limits,
         }
     }
-    Ok(())
 }
 
 fn at(values: &[f64], i: usize) -> Option<f64> {
     values.get(i).copied()
-}
-
-/// Vehicle `i`'s limits; fields not sent take [`VehicleLimits::PAPER_CAR`]'s values.
-pub(crate) fn limits(req: &StepRequest, i: usize) -> VehicleLimits {
-    let d = VehicleLimits::PAPER_CAR;
-    VehicleLimits {
-        allowed_speed: at(&req.allowed_speed_mps, i).map_or(d.allowed_speed, MetresPerSecond),
-        accel: at(&req.max_accel_mps2, i).map_or(d.accel, MetresPerSecondSquared),
-        decel: at(&req.decel_mps2, i).map_or(d.decel, MetresPerSecondSquared),
-        emergency_decel: at(&req.emergency_decel_mps2, i)
-            .map_or(d.emergency_decel, MetresPerSecondSquared),
-        min_gap: at(&req.min_gap_m, i).map_or(d.min_gap, Metres),
-        time_headway: at(&req.time_headway_s, i).map_or(d.time_headway, Seconds),
-    }
-}
-
-/// Vehicle `i`'s situation, from its (validated) inputs.
-pub(crate) fn situation(
-    req: &StepRequest,
-    i: usize,
-    input: FollowerInput,
-    has_leader: bool,
-) -> Situation {
-    let limits = limits(req, i);
-    Situation {
-        input,
-        has_leader,
-        leader_decel: at(&req.leader_decel_mps2, i).map_or(limits.decel, MetresPerSecondSquared),
-        stop_distance: at(&req.stop_distance_m, i)
-            .filter(|d| d.is_finite())
-            .map(Metres),
-        pass_by: match (at(&req.pass_distance_m, i), at(&req.pass_time_s, i)) {
-            (Some(d), Some(t)) if d.is_finite() && t.is_finite() => Some(PassPoint {
-                distance: Metres(d),
-                time: Seconds(t),
-            }),
-            _ => None,
-        },
-        limits,
-    }
 }
 
 /// How many model steps of `model_dt` fall into simulation step `n` (from t = n·dt to
@@ -154,6 +190,10 @@ pub(crate) fn model_steps(n: u64, dt: Seconds, model_dt: Seconds) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn cols(mut req: StepRequest) -> DropInColumns {
+        DropInColumns::take(&mut req)
+    }
 
     fn steps(dt: f64, count: u64) -> Vec<u32> {
         (0..count)
@@ -183,34 +223,26 @@ mod tests {
             decel_mps2: vec![2.0, -1.0],
             ..Default::default()
         };
-        let e = validate(&req, 2).unwrap_err();
-        assert!(
-            e.message().contains("decel_mps2[1] = -1"),
-            "{}",
-            e.message()
-        );
+        let e = cols(req).validate(2).unwrap_err().to_string();
+        assert!(e.contains("decel_mps2[1] = -1"), "{e}");
         let req = StepRequest {
             stop_distance_m: vec![f64::INFINITY],
             ..Default::default()
         };
-        assert!(validate(&req, 1).is_ok());
+        assert!(cols(req).validate(1).is_ok());
         let req = StepRequest {
             emergency_decel_mps2: vec![1.0],
             ..Default::default()
         };
-        let e = validate(&req, 1).unwrap_err();
-        assert!(e.message().contains("below decel"), "{}", e.message());
+        let e = cols(req).validate(1).unwrap_err().to_string();
+        assert!(e.contains("below decel"), "{e}");
         let req = StepRequest {
             pass_distance_m: vec![12.0, f64::INFINITY],
             pass_time_s: vec![0.0, f64::INFINITY],
             ..Default::default()
         };
-        let e = validate(&req, 2).unwrap_err();
-        assert!(
-            e.message().contains("pass_time_s[0] = 0"),
-            "{}",
-            e.message()
-        );
+        let e = cols(req).validate(2).unwrap_err().to_string();
+        assert!(e.contains("pass_time_s[0] = 0"), "{e}");
     }
 
     /// The pass point reaches the situation only where both values are finite.
@@ -221,7 +253,8 @@ mod tests {
             pass_time_s: vec![2.5, 3.0, f64::INFINITY],
             ..Default::default()
         };
-        assert!(validate(&req, 3).is_ok());
+        let c = cols(req);
+        assert!(c.validate(3).is_ok());
         let input = FollowerInput {
             speed: MetresPerSecond(10.0),
             leader_speed: MetresPerSecond(10.0),
@@ -229,7 +262,7 @@ mod tests {
             leader_length: Metres(4.7),
         };
         let p: Vec<_> = (0..3)
-            .map(|i| situation(&req, i, input, true).pass_by)
+            .map(|i| c.situation(i, input, true).pass_by)
             .collect();
         assert_eq!(
             p[0],

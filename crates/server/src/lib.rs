@@ -5,13 +5,17 @@
 //! with one acceleration per vehicle and keeps each vehicle's LSTM state between steps.
 //!
 //! - [`served`]: the model served and its description (`GetModel`);
-//! - [`session`]: one simulation's state and the whole-request validation of a step;
+//! - [`batch`]: a step request checked and converted (`TryFrom<pb::StepRequest>`), its answer;
+//! - [`error`]: why a step was refused, and its one mapping to a gRPC status;
+//! - [`session`]: one simulation's state, stepped by batches;
 //! - [`service`]: the tonic service (sessions, limits, eviction, metrics);
 //! - [`server`]: configuration, authentication, health, reflection, graceful shutdown;
 //! - [`metrics`]: Prometheus counters and the `/metrics` endpoint;
 //! - [`loadgen`]: the load generator behind `platoon bench server`.
 
+pub mod batch;
 mod dropin;
+pub mod error;
 pub mod loadgen;
 pub mod metrics;
 pub mod served;

@@ -1,5 +1,6 @@
 //! The `platoon.v1.CarFollowing` service: session table, limits, eviction, metrics.
 
+use crate::batch::StepBatch;
 use crate::metrics::{Method, Metrics};
 use crate::pb;
 use crate::pb::car_following_server::CarFollowing;
@@ -161,9 +162,13 @@ impl CarFollowingService {
         let result = match self.lookup(&req.session_id) {
             Err(e) => Err(e),
             Ok(session) => {
-                tokio::task::spawn_blocking(move || lock(&session).step(req, Instant::now()))
-                    .await
-                    .unwrap_or_else(|e| Err(Status::internal(format!("step task failed: {e}"))))
+                // The request is checked and converted before the session is locked.
+                tokio::task::spawn_blocking(move || {
+                    let batch = StepBatch::try_from(req)?;
+                    Ok(lock(&session).step(batch, Instant::now())?.into())
+                })
+                .await
+                .unwrap_or_else(|e| Err(Status::internal(format!("step task failed: {e}"))))
             }
         };
         if result.is_ok() {

@@ -1,18 +1,21 @@
 //! One simulation's state: the per-vehicle model state, the step counter, the last answer.
 //!
-//! A [`Session`] is plain data behind a mutex; it knows nothing of the network. [`Session::step`]
-//! validates a whole request before it changes anything, so a refused request leaves the session
-//! exactly as it was, and after validation nothing can fail: a step is applied whole or not at all.
+//! A [`Session`] is plain data behind a mutex; it knows nothing of the network nor of protobuf:
+//! it steps a [`StepBatch`] (a request already checked for shapes and values) and answers a
+//! [`StepOutcome`] or a [`SessionError`]. [`Session::step`] checks the batch against its own state
+//! before it changes anything, so a refused request leaves the session exactly as it was, and
+//! after the checks nothing can fail: a step is applied whole or not at all.
 //!
 //! State layout: `state` is `[rows.len(), state_len]` (`f32`), one row per held vehicle. Rows are
 //! kept in the order of the last request, so a simulator that sends its vehicles in the same order
 //! every step (SUMO does) is stepped in place; any other order, an ended vehicle or an eviction
 //! rebuilds the layout once.
 
+use crate::batch::{StepBatch, StepOutcome};
 use crate::dropin;
+use crate::error::SessionError;
 use crate::metrics::Metrics;
-use crate::pb::{StepRequest, StepResponse};
-use crate::served::{DEFAULT_LEADER_LENGTH, FREE_ROAD_SPACING, ServedModel};
+use crate::served::ServedModel;
 use platoon_core::{
     FollowerInput, Metres, MetresPerSecond, MetresPerSecondSquared, Seconds, Situation, drive,
 };
@@ -20,7 +23,6 @@ use std::collections::HashMap;
 use std::hash::{BuildHasher, Hasher};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use tonic::Status;
 
 /// The optional safety layer of a session (all off by default). See `SafetyLimits` in the proto.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -123,8 +125,8 @@ type IdMap<V> = HashMap<u64, V, IdHashBuilder>;
 
 /// The last applied step, kept to answer a retry.
 struct Applied {
-    request: StepRequest,
-    response: StepResponse,
+    batch: StepBatch,
+    outcome: StepOutcome,
 }
 
 /// One simulation.
@@ -152,7 +154,6 @@ pub struct Session {
     // Scratch buffers, reused between steps.
     seen: IdMap<usize>,
     request_rows: Vec<Option<usize>>,
-    inputs: Vec<FollowerInput>,
     accel: Vec<MetresPerSecondSquared>,
     situations: Vec<Situation>,
     model_inputs: Vec<FollowerInput>,
@@ -165,23 +166,6 @@ impl std::fmt::Debug for Session {
             .field("vehicles", &self.rows.len())
             .field("steps", &self.steps)
             .finish()
-    }
-}
-
-fn invalid(msg: String) -> Status {
-    Status::invalid_argument(msg)
-}
-
-/// `name[i] = value` must be finite and ≥ 0 (or > 0 when `positive`).
-fn check_value(name: &str, i: usize, x: f64, positive: bool) -> Result<(), Status> {
-    let ok = x.is_finite() && if positive { x > 0.0 } else { x >= 0.0 };
-    if ok {
-        Ok(())
-    } else {
-        let need = if positive { "> 0" } else { "≥ 0" };
-        Err(invalid(format!(
-            "{name}[{i}] = {x}: must be finite and {need}"
-        )))
     }
 }
 
@@ -211,7 +195,6 @@ impl Session {
             closed: false,
             seen: HashMap::with_hasher(IdHashBuilder(key.rotate_left(17))),
             request_rows: Vec::new(),
-            inputs: Vec::new(),
             accel: Vec::new(),
             situations: Vec::new(),
             model_inputs: Vec::new(),
@@ -254,109 +237,67 @@ impl Session {
         Some(self.state[row * self.state_len..(row + 1) * self.state_len].to_vec())
     }
 
-    /// Validates `req` whole, then applies it: frees `ended_ids`, advances every vehicle by one
-    /// step, applies the safety layer. A retry of the last step returns the stored answer.
-    pub fn step(&mut self, req: StepRequest, now: Instant) -> Result<StepResponse, Status> {
+    /// Checks `batch` against the session (open, step order, vehicle limit, ids), then applies
+    /// it: frees `ended_ids`, advances every vehicle by one step, applies the safety layer. A
+    /// retry of the last step (the same index and an equal batch) returns the stored answer.
+    /// A refused step changes nothing.
+    pub fn step(&mut self, batch: StepBatch, now: Instant) -> Result<StepOutcome, SessionError> {
         if self.closed {
-            return Err(Status::not_found(format!(
-                "session_id {} was closed",
-                crate::bounded_text(&self.id, 64)
-            )));
+            return Err(SessionError::Closed {
+                id: crate::bounded_text(&self.id, 64),
+            });
         }
-        let n = req.vehicle_ids.len();
-        // Shapes first: everything else indexes by them.
-        for (name, len) in [
-            ("speed_mps", req.speed_mps.len()),
-            ("leader_speed_mps", req.leader_speed_mps.len()),
-            ("spacing_m", req.spacing_m.len()),
-        ] {
-            if len != n {
-                return Err(invalid(format!(
-                    "{name} has {len} values but vehicle_ids has {n}: the arrays are parallel"
-                )));
-            }
-        }
-        for (name, len) in [
-            ("leader_length_m", req.leader_length_m.len()),
-            ("has_leader", req.has_leader.len()),
-        ] {
-            if len != 0 && len != n {
-                return Err(invalid(format!(
-                    "{name} has {len} values but vehicle_ids has {n}: give one per vehicle or none"
-                )));
-            }
-        }
+        let n = batch.len();
         if n > self.opts.max_vehicles {
-            return Err(Status::resource_exhausted(format!(
-                "vehicle_ids has {n} vehicles; this session allows at most {}",
-                self.opts.max_vehicles
-            )));
+            return Err(SessionError::TooManyVehicles {
+                n,
+                max: self.opts.max_vehicles,
+            });
         }
 
         // Order: the first step may have any index, then each must follow the last.
         if let Some(last) = &self.last {
-            let prev = last.request.step_index;
-            if req.step_index == prev {
-                return if same_inputs(&last.request, &req) {
+            let prev = last.batch.step_index;
+            if batch.step_index == prev {
+                return if last.batch == batch {
                     self.last_active = now;
                     self.metrics.retries.inc();
-                    Ok(last.response.clone())
+                    Ok(last.outcome.clone())
                 } else {
-                    Err(Status::failed_precondition(format!(
-                        "step_index {prev} was already applied with different inputs; \
-                         the next step is {}",
-                        prev + 1
-                    )))
+                    Err(SessionError::ReplayDiffers { step: prev })
                 };
             }
-            if Some(req.step_index) != prev.checked_add(1) {
-                return Err(Status::failed_precondition(format!(
-                    "step_index {} is out of order: the next step is {} (or {prev} to retry the last one)",
-                    req.step_index,
-                    prev.wrapping_add(1)
-                )));
+            if Some(batch.step_index) != prev.checked_add(1) {
+                return Err(SessionError::OutOfOrder {
+                    got: batch.step_index,
+                    last: prev,
+                });
             }
-        }
-
-        // Values.
-        let has_leader = |i: usize| req.has_leader.get(i).copied().unwrap_or(true);
-        for i in 0..n {
-            check_value("speed_mps", i, req.speed_mps[i], false)?;
-            if has_leader(i) {
-                check_value("leader_speed_mps", i, req.leader_speed_mps[i], false)?;
-                check_value("spacing_m", i, req.spacing_m[i], false)?;
-            }
-            if let Some(&l) = req.leader_length_m.get(i) {
-                check_value("leader_length_m", i, l, true)?;
-            }
-        }
-        if self.opts.drop_in {
-            dropin::validate(&req, n)?;
         }
 
         // Ids: no duplicates; ended ids not stepped; the vehicle limit after the step.
         self.seen.clear();
         self.request_rows.clear();
         let mut new_vehicles = 0usize;
-        for (i, &id) in req.vehicle_ids.iter().enumerate() {
-            if let Some(first) = self.seen.insert(id, i) {
-                return Err(invalid(format!(
-                    "vehicle_ids[{i}] = {id} repeats vehicle_ids[{first}]: each vehicle at most once per step"
-                )));
+        for (index, &id) in batch.vehicle_ids.iter().enumerate() {
+            if let Some(first) = self.seen.insert(id, index) {
+                return Err(SessionError::RepeatedVehicle { index, id, first });
             }
             let row = self.index.get(&id).copied();
             new_vehicles += usize::from(row.is_none());
             self.request_rows.push(row);
         }
-        for (j, id) in req.ended_ids.iter().enumerate() {
-            if let Some(i) = self.seen.get(id) {
-                return Err(invalid(format!(
-                    "ended_ids[{j}] = {id} is also stepped as vehicle_ids[{i}]"
-                )));
+        for (index, id) in batch.ended_ids.iter().enumerate() {
+            if let Some(&stepped) = self.seen.get(id) {
+                return Err(SessionError::EndedAndStepped {
+                    index,
+                    id: *id,
+                    stepped,
+                });
             }
         }
         // The rows the known ended ids free (an id listed twice frees one row).
-        let mut ended_rows: Vec<usize> = req
+        let mut ended_rows: Vec<usize> = batch
             .ended_ids
             .iter()
             .filter_map(|id| self.index.get(id).copied())
@@ -366,11 +307,11 @@ impl Session {
         let ended_known = ended_rows.len();
         let after = self.rows.len() - ended_known + new_vehicles;
         if after > self.opts.max_vehicles {
-            return Err(Status::resource_exhausted(format!(
-                "this step would hold {after} vehicles ({new_vehicles} new); \
-                 this session allows at most {}",
-                self.opts.max_vehicles
-            )));
+            return Err(SessionError::WouldHoldTooMany {
+                after,
+                new: new_vehicles,
+                max: self.opts.max_vehicles,
+            });
         }
 
         // ---- Validated: from here on nothing fails. ----
@@ -382,37 +323,13 @@ impl Session {
                 doomed[r] = true;
             }
             self.remove_rows(|r, _| doomed[r]);
-            for (i, id) in req.vehicle_ids.iter().enumerate() {
+            for (i, id) in batch.vehicle_ids.iter().enumerate() {
                 self.request_rows[i] = self.index.get(id).copied();
             }
         }
-        self.arrange(&req.vehicle_ids, now);
+        self.arrange(&batch.vehicle_ids, now);
 
         // Inputs in request order = row order 0..n.
-        self.inputs.clear();
-        for i in 0..n {
-            let speed = MetresPerSecond(req.speed_mps[i]);
-            let leader_length = Metres(
-                req.leader_length_m
-                    .get(i)
-                    .copied()
-                    .unwrap_or(DEFAULT_LEADER_LENGTH.get()),
-            );
-            let (leader_speed, spacing) = if has_leader(i) {
-                (
-                    MetresPerSecond(req.leader_speed_mps[i]),
-                    Metres(req.spacing_m[i]),
-                )
-            } else {
-                (speed, FREE_ROAD_SPACING)
-            };
-            self.inputs.push(FollowerInput {
-                speed,
-                leader_speed,
-                spacing,
-                leader_length,
-            });
-        }
         self.accel.clear();
         self.accel.resize(n, MetresPerSecondSquared::ZERO);
         let dt = self.opts.dt.get();
@@ -422,7 +339,7 @@ impl Session {
         let mut model_weight = Vec::new();
         let (mut out_of_domain, mut emergency) = (0u32, 0u32);
         if self.opts.drop_in {
-            self.drop_in_step(&req, n, &has_leader);
+            self.drop_in_step(&batch);
             model_weight.reserve(n);
             let domain = self.model.domain();
             for (i, sit) in self.situations.iter().enumerate() {
@@ -438,12 +355,12 @@ impl Session {
             let sl = self.state_len;
             self.model
                 .model()
-                .step(&self.inputs, &mut self.state[..n * sl], &mut self.accel);
+                .step(&batch.inputs, &mut self.state[..n * sl], &mut self.accel);
             let safety = self.opts.safety;
             for i in 0..n {
                 let a = self.accel[i].get();
                 if safety.any() {
-                    let (a2, hit) = safety.apply(a, &self.inputs[i], has_leader(i), dt);
+                    let (a2, hit) = safety.apply(a, &batch.inputs[i], batch.has_leader[i], dt);
                     acceleration.push(a2);
                     limited.push(hit);
                     limited_count += u64::from(hit);
@@ -453,9 +370,9 @@ impl Session {
                 }
             }
         }
-        let response = StepResponse {
-            step_index: req.step_index,
-            acceleration_mps2: acceleration,
+        let outcome = StepOutcome {
+            step_index: batch.step_index,
+            acceleration,
             limited,
             new_vehicles: new_vehicles as u32,
             ended_freed: ended_freed as u32,
@@ -473,10 +390,10 @@ impl Session {
         self.steps += 1;
         self.last_active = now;
         self.last = Some(Applied {
-            request: req,
-            response: response.clone(),
+            batch,
+            outcome: outcome.clone(),
         });
-        Ok(response)
+        Ok(outcome)
     }
 
     /// The model's part of a drop-in step for rows `0..n` (= the request's vehicles, in order):
@@ -485,11 +402,15 @@ impl Session {
     /// [`Situation::model_input`] shows, clamped to the model's domain. Over several model steps
     /// the leader (or stop point) is extrapolated at constant speed and the follower integrated
     /// with Euler at the model's dt; the held acceleration is then the mean over them.
-    fn drop_in_step(&mut self, req: &StepRequest, n: usize, has_leader: &dyn Fn(usize) -> bool) {
+    fn drop_in_step(&mut self, batch: &StepBatch) {
+        let n = batch.len();
         self.situations.clear();
         for i in 0..n {
-            self.situations
-                .push(dropin::situation(req, i, self.inputs[i], has_leader(i)));
+            self.situations.push(
+                batch
+                    .drop_in
+                    .situation(i, batch.inputs[i], batch.has_leader[i]),
+            );
         }
         let model_dt = self.model.dt().unwrap_or(self.opts.dt);
         let substeps = dropin::model_steps(self.steps, self.opts.dt, model_dt);
@@ -642,35 +563,10 @@ impl Session {
     }
 }
 
-/// Whether two requests carry the same inputs (everything but the session id). Floats are
-/// compared bit for bit: a retry sends the same message again.
-fn same_inputs(a: &StepRequest, b: &StepRequest) -> bool {
-    fn bits(x: &[f64]) -> impl Iterator<Item = u64> + '_ {
-        x.iter().map(|v| v.to_bits())
-    }
-    a.step_index == b.step_index
-        && a.vehicle_ids == b.vehicle_ids
-        && bits(&a.speed_mps).eq(bits(&b.speed_mps))
-        && bits(&a.leader_speed_mps).eq(bits(&b.leader_speed_mps))
-        && bits(&a.spacing_m).eq(bits(&b.spacing_m))
-        && bits(&a.leader_length_m).eq(bits(&b.leader_length_m))
-        && a.has_leader == b.has_leader
-        && a.ended_ids == b.ended_ids
-        && bits(&a.allowed_speed_mps).eq(bits(&b.allowed_speed_mps))
-        && bits(&a.max_accel_mps2).eq(bits(&b.max_accel_mps2))
-        && bits(&a.decel_mps2).eq(bits(&b.decel_mps2))
-        && bits(&a.emergency_decel_mps2).eq(bits(&b.emergency_decel_mps2))
-        && bits(&a.min_gap_m).eq(bits(&b.min_gap_m))
-        && bits(&a.time_headway_s).eq(bits(&b.time_headway_s))
-        && bits(&a.leader_decel_mps2).eq(bits(&b.leader_decel_mps2))
-        && bits(&a.stop_distance_m).eq(bits(&b.stop_distance_m))
-        && bits(&a.pass_distance_m).eq(bits(&b.pass_distance_m))
-        && bits(&a.pass_time_s).eq(bits(&b.pass_time_s))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pb::StepRequest;
 
     fn drop_in_session(dt: f64) -> Session {
         let mut s = session(10);
@@ -687,17 +583,17 @@ mod tests {
         let mut fine = drop_in_session(0.1);
         let mut states = Vec::new();
         for k in 0..6 {
-            fine.step(request(k, &[1]), t).unwrap();
+            fine.step(batch(request(k, &[1])), t).unwrap();
             states.push(fine.vehicle_state(1).unwrap());
         }
         assert_eq!(states[0], states[4], "no model step between decisions");
         assert_ne!(states[4], states[5], "the next decision at t = 0.5 s");
         // One 1.0 s step = two model steps on the same situation (leader extrapolated).
         let mut coarse = drop_in_session(1.0);
-        coarse.step(request(0, &[1]), t).unwrap();
+        coarse.step(batch(request(0, &[1])), t).unwrap();
         let mut half = drop_in_session(0.5);
-        half.step(request(0, &[1]), t).unwrap();
-        half.step(request(1, &[1]), t).unwrap();
+        half.step(batch(request(0, &[1])), t).unwrap();
+        half.step(batch(request(1, &[1])), t).unwrap();
         assert_ne!(coarse.vehicle_state(1).unwrap(), states[0]);
         // Not the state of two 0.5 s steps on the same inputs: the second sub-step sees the
         // follower's own extrapolated speed and spacing.
@@ -718,22 +614,18 @@ mod tests {
         r.decel_mps2 = vec![2.0, 2.0];
         r.emergency_decel_mps2 = vec![9.0, 9.0];
         r.stop_distance_m = vec![f64::INFINITY, 3.0];
-        let resp = s.step(r, t).unwrap();
+        let resp = s.step(batch(r), t).unwrap();
         assert_eq!(resp.model_weight.len(), 2);
         // Vehicle 1 at 10 m/s with a 10 m/s limit: no acceleration above 0.
-        assert!(resp.acceleration_mps2[0] <= 1e-12);
+        assert!(resp.acceleration[0] <= 1e-12);
         // Vehicle 2 at 11 m/s, 3 m before a stop line: the hardest braking it may use.
-        assert_eq!(resp.acceleration_mps2[1], -9.0);
+        assert_eq!(resp.acceleration[1], -9.0);
         assert!(resp.limited[1]);
         assert_eq!(resp.emergency_braking, 1);
         let mut bad = request(1, &[1]);
         bad.decel_mps2 = vec![f64::NAN];
-        let e = s.step(bad, t).unwrap_err();
-        assert!(
-            e.message().starts_with("decel_mps2[0] = NaN"),
-            "{}",
-            e.message()
-        );
+        let e = StepBatch::try_from(bad).unwrap_err().to_string();
+        assert!(e.starts_with("decel_mps2[0] = NaN"), "{e}");
     }
 
     fn session(max_vehicles: usize) -> Session {
@@ -759,6 +651,10 @@ mod tests {
         )
     }
 
+    fn batch(r: StepRequest) -> StepBatch {
+        StepBatch::try_from(r).expect("a valid request")
+    }
+
     fn request(step: u64, ids: &[u64]) -> StepRequest {
         let n = ids.len();
         StepRequest {
@@ -778,16 +674,16 @@ mod tests {
     fn state_follows_vehicle_ids_across_reordering() {
         let mut a = session(10);
         let t = Instant::now();
-        a.step(request(0, &[1, 2, 3]), t).unwrap();
-        a.step(request(1, &[3, 1, 2]), t).unwrap();
+        a.step(batch(request(0, &[1, 2, 3])), t).unwrap();
+        a.step(batch(request(1, &[3, 1, 2])), t).unwrap();
         // Vehicle 2 alone with the inputs it had in the reordered request.
         let mut c = session(10);
         let mut r0 = request(0, &[2]);
         r0.speed_mps = vec![11.0];
-        c.step(r0, t).unwrap();
+        c.step(batch(r0), t).unwrap();
         let mut r1 = request(1, &[2]);
         r1.speed_mps = vec![12.0];
-        c.step(r1, t).unwrap();
+        c.step(batch(r1), t).unwrap();
         assert_eq!(a.vehicle_state(2), c.vehicle_state(2));
     }
 
@@ -795,12 +691,12 @@ mod tests {
     fn ended_ids_free_state_and_count_against_the_limit() {
         let mut s = session(3);
         let t = Instant::now();
-        s.step(request(0, &[1, 2, 3]), t).unwrap();
-        let err = s.step(request(1, &[4]), t).unwrap_err();
+        s.step(batch(request(0, &[1, 2, 3])), t).unwrap();
+        let err = s.step(batch(request(1, &[4])), t).unwrap_err();
         assert_eq!(err.code(), tonic::Code::ResourceExhausted);
         let mut r = request(1, &[4]);
         r.ended_ids = vec![1, 1, 99];
-        let resp = s.step(r, t).unwrap();
+        let resp = s.step(batch(r), t).unwrap();
         assert_eq!((resp.new_vehicles, resp.ended_freed), (1, 1));
         assert_eq!(s.vehicles(), 3);
         assert!(s.vehicle_state(1).is_none());
