@@ -143,6 +143,110 @@ fn eval_idm_writes_consistent_metrics_and_plots() {
     assert!(no_tmp, "no temporary file left behind");
 }
 
+/// `platoon data windows` (what the SUMO bridge replays) writes the evaluation windows of the
+/// split: as many as the data set's index implies, 5 vehicles × 41 samples at 0.5 s each, speeds
+/// the backward differences of the positions, numbers exact enough to recompute them.
+#[test]
+fn data_windows_exports_the_split_windows() {
+    let out = tempfile::tempdir().unwrap();
+    let file = out.path().join("windows.csv");
+    ok(&[
+        "data",
+        "windows",
+        "--split",
+        "i80-lane2",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    let mut r = csv::Reader::from_path(&file).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (win, pos, k, x, v, dt) = (
+        col("window"),
+        col("position_in_platoon"),
+        col("k"),
+        col("x_m"),
+        col("v_mps"),
+        col("dt_s"),
+    );
+    let mut windows: BTreeMap<String, BTreeMap<usize, Vec<(f64, f64)>>> = BTreeMap::new();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        assert_eq!(&rec[dt], "0.5");
+        let samples = windows
+            .entry(rec[win].to_string())
+            .or_default()
+            .entry(rec[pos].parse().unwrap())
+            .or_default();
+        assert_eq!(rec[k].parse::<usize>().unwrap(), samples.len());
+        samples.push((rec[x].parse().unwrap(), rec[v].parse().unwrap()));
+    }
+    let expected: usize = lane2_spans_from_index()
+        .iter()
+        .map(|(_, d)| ((d - 0.5 + 1e-6) / 20.0).floor() as usize)
+        .sum();
+    assert_eq!(windows.len(), expected);
+    for (id, vehicles) in &windows {
+        assert_eq!(vehicles.len(), 5, "{id}");
+        for samples in vehicles.values() {
+            assert_eq!(samples.len(), 41, "{id}");
+            for w in samples.windows(2) {
+                let backward = (w[1].0 - w[0].0) / 0.5;
+                assert!((w[1].1 - backward).abs() < 1e-9, "{id}: {w:?}");
+            }
+        }
+    }
+}
+
+/// `platoon score` on `eval`'s own trajectories gives `eval`'s metrics (to the file's 1e-4 m
+/// rounding), and refuses a window with a sample missing, naming the file and the window.
+#[test]
+fn score_reproduces_eval_from_its_trajectories() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("idm");
+    ok(&["eval", "--model", "idm", "--out", dir.to_str().unwrap()]);
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
+    let traj = dir.join("trajectories.csv");
+    let scored: serde_json::Value = serde_json::from_str(&ok(&[
+        "score",
+        "--trajectories",
+        traj.to_str().unwrap(),
+        "--generated",
+        "x_generated_m",
+    ]))
+    .unwrap();
+    let s = &scored["scores"]["x_generated_m"];
+    assert_eq!(s["windows"], m["windows"]);
+    for key in ["mae_m", "mmaae_m"] {
+        let (a, b) = (s[key].as_f64().unwrap(), m[key].as_f64().unwrap());
+        assert!((a - b).abs() < 1e-4, "{key}: {a} vs {b}");
+    }
+    // The first sample of vehicle 2 of the first window left out.
+    let text = std::fs::read_to_string(&traj).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    let second = lines
+        .iter()
+        .position(|l| l.split(',').nth(1) == Some("2"))
+        .unwrap();
+    lines.remove(second);
+    let bad = out.path().join("bad.csv");
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    let o = platoon(&[
+        "score",
+        "--trajectories",
+        bad.to_str().unwrap(),
+        "--generated",
+        "x_generated_m",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("bad.csv: window") && err.contains("sample counts"),
+        "{err}"
+    );
+}
+
 #[test]
 fn data_summary_counts_match_the_index() {
     let stdout = ok(&["data", "summary"]);

@@ -28,12 +28,12 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
 import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import metrics
 from .client import IdMap, Session
 from .data import Window
 from .errors import ServerLost, SumoError
@@ -255,35 +255,69 @@ def _run(sumo: Sumo, windows, ids, session, dt, n_samp, idm, on_server_loss, log
 
 
 
-def score(result: ReplayResult, split: str) -> dict:
-    """metrics.json: the server-driven followers (``mae_m``/``mmaae_m``) and SUMO's IDM."""
+def _write_trajectories(f, result: ReplayResult) -> None:
+    """trajectories.csv: one row per window, vehicle and sample (recorded, server-driven in
+    SUMO, SUMO's IDM) and the window's artefact flags; ``platoon score`` reads it."""
+    f.write("window,position_in_platoon,vehicle_id,t_s,x_recorded_m,x_sumo_m,v_recorded_mps,"
+            "v_sumo_mps,x_sumo_idm_m,v_sumo_idm_mps,flags\n")
+    for r in result.runs:
+        w = r.window
+        flags = ";".join(w.flags)
+        for i in range(w.vehicles):
+            for k in range(w.samples):
+                xi = f"{r.x_idm[i][k]:.9f}" if r.x_idm else ""
+                vi = f"{r.v_idm[i][k]:.9f}" if r.v_idm else ""
+                f.write(f"{w.id},{i + 1},{w.vehicle_ids[i]},{w.t0 + w.dt * k:.1f},"
+                        f"{w.x[i][k]:.9f},{r.x[i][k]:.9f},{w.v[i][k]:.9f},{r.v[i][k]:.9f},"
+                        f"{xi},{vi},{flags}\n")
+
+
+def _platoon_score(result: ReplayResult, columns: list[str], binary: Path | None) -> dict:
+    """``platoon score`` on this replay's trajectories: the paper's metrics exist once, in
+    ``crates/core/src/metrics.rs``. Returns ``{column: metrics}``."""
+    from .errors import UsageError
+    from .server import find_binary
+    exe = Path(binary) if binary else find_binary()
+    with tempfile.TemporaryDirectory(prefix="platoon-score.") as d:
+        path = Path(d) / "trajectories.csv"
+        with open(path, "w") as f:
+            _write_trajectories(f, result)
+        cmd = [str(exe), "score", "--trajectories", str(path)]
+        for c in columns:
+            cmd += ["--generated", c]
+        p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise UsageError(f"`platoon score` failed ({p.returncode}): {p.stderr.strip()[-2000:]}")
+    out = json.loads(p.stdout)
+    if out["windows"] != [r.window.id for r in result.runs]:
+        raise UsageError("`platoon score` scored other windows than the replay's")
+    return out["scores"]
+
+
+def score(result: ReplayResult, split: str, binary: Path | None = None) -> dict:
+    """metrics.json: the server-driven followers (``mae_m``/``mmaae_m``) and SUMO's IDM, scored by
+    ``platoon score`` (``binary``: default :func:`platoon_bridge.server.find_binary`)."""
     runs = result.runs
-    learned = [metrics.window_errors(r.window.x, r.x) for r in runs]
+    has_idm = bool(runs and runs[0].x_idm)
+    scores = _platoon_score(result, ["x_sumo_m"] + (["x_sumo_idm_m"] if has_idm else []), binary)
+    agg = scores["x_sumo_m"]
     out = {
         "model": result.model.get("name", "sumo-idm (server lost)"),
         "model_content_hash": result.model.get("content_hash"),
         "split": split,
         "windows": len(runs),
+        "mae_m": agg["mae_m"],
+        "mmaae_m": agg["mmaae_m"],
+        "unflagged": agg["unflagged"],
+        "follower_mae_m": agg["follower_mae_m"],
     }
-    agg = metrics.aggregate(learned)
-    out["mae_m"] = agg["mae_m"]
-    out["mmaae_m"] = agg["mmaae_m"]
-    clean = [e for e, r in zip(learned, runs) if not r.window.flags]
-    c = metrics.aggregate(clean)
-    out["unflagged"] = {"windows": c["windows"], "mae_m": c["mae_m"], "mmaae_m": c["mmaae_m"]}
-    out["follower_mae_m"] = agg["follower_mae_m"]
-    if runs and runs[0].x_idm:
-        idm = [metrics.window_errors(r.window.x, r.x_idm) for r in runs]
-        a = metrics.aggregate(idm)
-        ci = metrics.aggregate([e for e, r in zip(idm, runs) if not r.window.flags])
-        out["sumo_idm"] = {"windows": a["windows"], "mae_m": a["mae_m"], "mmaae_m": a["mmaae_m"],
-                           "follower_mae_m": a["follower_mae_m"],
-                           "unflagged": {"windows": ci["windows"], "mae_m": ci["mae_m"],
-                                         "mmaae_m": ci["mmaae_m"]},
+    idm = scores.get("x_sumo_idm_m")
+    if idm is not None:
+        out["sumo_idm"] = {"windows": idm["windows"], "mae_m": idm["mae_m"],
+                           "mmaae_m": idm["mmaae_m"], "follower_mae_m": idm["follower_mae_m"],
+                           "unflagged": idm["unflagged"],
                            "params": {**IDM, "v0": 30.0, "stepping_s": runs[0].window.dt,
                                       "speedDev": 0, "emergencyDecel": "SUMO default (9)"}}
-    else:
-        idm = None
     out["leader_max_abs_error_m"] = max(
         (abs(a - b) for r in runs for a, b in zip(r.window.x[0], r.x[0])), default=0.0)
     out["complete"] = result.server_lost is None
@@ -295,30 +329,17 @@ def score(result: ReplayResult, split: str) -> dict:
                      "server_calls": result.server_calls, "server_s": result.server_s}
     out["per_window"] = [{
         "window": r.window.id, "flags": r.window.flags,
-        "mae_m": metrics.window_mae(e), "pmaae_m": metrics.pmaae(e),
-        **({"sumo_idm_mae_m": metrics.window_mae(ie), "sumo_idm_pmaae_m": metrics.pmaae(ie)}
+        "mae_m": agg["window_mae_m"][n], "pmaae_m": agg["pmaae_m"][n],
+        **({"sumo_idm_mae_m": idm["window_mae_m"][n], "sumo_idm_pmaae_m": idm["pmaae_m"][n]}
            if idm else {}),
         "overlaps": r.overlaps, "collisions": r.collisions, "driven_by_sumo": r.driven_by_sumo,
-    } for r, e, ie in zip(runs, learned, idm or [None] * len(runs))]
+    } for n, r in enumerate(runs)]
     return out
 
 
 def write_outputs(out_dir: Path, result: ReplayResult, m: dict) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
-
-    def traj(f):
-        f.write("window,position_in_platoon,vehicle_id,t_s,x_recorded_m,x_sumo_m,v_recorded_mps,"
-                "v_sumo_mps,x_sumo_idm_m,v_sumo_idm_mps\n")
-        for r in result.runs:
-            w = r.window
-            for i in range(w.vehicles):
-                for k in range(w.samples):
-                    xi = f"{r.x_idm[i][k]:.9f}" if r.x_idm else ""
-                    vi = f"{r.v_idm[i][k]:.9f}" if r.v_idm else ""
-                    f.write(f"{w.id},{i + 1},{w.vehicle_ids[i]},{w.t0 + w.dt * k:.1f},"
-                            f"{w.x[i][k]:.9f},{r.x[i][k]:.9f},{w.v[i][k]:.9f},{r.v[i][k]:.9f},"
-                            f"{xi},{vi}\n")
-    write_atomically(out_dir / "trajectories.csv", traj)
+    write_atomically(out_dir / "trajectories.csv", lambda f: _write_trajectories(f, result))
     from . import plots
     pick = plots.oscillation_window([r.window for r in result.runs])
     write_atomically(out_dir / "trajectories.svg",

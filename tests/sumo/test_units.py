@@ -1,4 +1,5 @@
-"""Small pure-Python parts: metrics, regress comparison, id mapping, stubs, SUMO-only replay."""
+"""Small parts: the replay's scoring by `platoon score`, regress comparison, id mapping, stubs,
+SUMO-only replay."""
 
 from __future__ import annotations
 
@@ -7,21 +8,30 @@ import unittest
 
 from support import data_dir
 
-from platoon_bridge import metrics, regress, stubs
+from platoon_bridge import regress, stubs
 from platoon_bridge.client import IdMap
 
 
 class Units(unittest.TestCase):
-    def test_metrics_definitions(self):
-        rec = [[0, 1, 2], [0, 1, 2], [0, 1, 2]]
-        gen = [[0, 1, 2], [0, 2, 2], [0, 1, 5]]
-        ae = metrics.window_errors(rec, gen)  # followers 2..3, steps 2..3
-        self.assertEqual(ae, [[1, 0], [0, 3]])
-        self.assertEqual(metrics.window_mae(ae), 1.0)
-        self.assertEqual(metrics.pmaae(ae), 3)
-        agg = metrics.aggregate([ae, [[0, 0], [0, 1]]])
-        self.assertEqual(agg["mae_m"], (1.0 + 0.25) / 2)
-        self.assertEqual(agg["mmaae_m"], (3 + 1) / 2)
+    def test_replay_is_scored_by_the_paper_metrics(self):
+        """A SUMO-only replay of 5 windows, scored by `platoon score`, against MAE and MMaAE
+        recomputed here from the replay's own positions (followers 2..I, steps 2..T)."""
+        from platoon_bridge import data, replay
+        res = replay.replay(data.load_eval_windows(data_dir())[:5], None)
+        m = replay.score(res, "i80-lane2")
+        maes, pmaaes = [], []
+        for r in res.runs:
+            ae = [abs(r.window.x[i][t] - r.x[i][t])
+                  for i in range(1, r.window.vehicles) for t in range(1, r.window.samples)]
+            maes.append(sum(ae) / len(ae))
+            pmaaes.append(max(ae))
+        self.assertEqual(m["windows"], 5)
+        self.assertAlmostEqual(m["mae_m"], sum(maes) / 5, delta=1e-8)
+        self.assertAlmostEqual(m["mmaae_m"], sum(pmaaes) / 5, delta=1e-8)
+        for n, w in enumerate(m["per_window"]):
+            self.assertAlmostEqual(w["mae_m"], maes[n], delta=1e-8)
+        clean = [e for e, r in zip(maes, res.runs) if not r.window.flags]
+        self.assertEqual(m["unflagged"]["windows"], len(clean))
 
     def test_conflict_point_of_two_paths(self):
         from platoon_bridge.scenario import _crossing

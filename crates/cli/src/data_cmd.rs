@@ -25,6 +25,34 @@ pub enum DataCommand {
     /// lane, lasting at least T seconds (first to last sample). Reads the per-period 18-column
     /// files and the data portal's combined export of all sites (choose one with --location).
     ExtractNgsim(ExtractArgs),
+    /// The evaluation windows of a split (or of your own data), as `platoon eval` scores them:
+    /// one CSV row per window, vehicle and sample.
+    ///
+    /// Columns: `window` (source/span@start), `source`, `span`, `start`, `t0_s`, `dt_s`,
+    /// `flags` (artefact flags joined by `;`, empty when clean), `position_in_platoon` (1 = the
+    /// leader), `vehicle_id`, `length_m` (the data's, else the 4.7 m default),
+    /// `length_known` (1 when the data gives it), `k` (sample), `x_m`, `v_mps`. Numbers are
+    /// written exactly (shortest round-trip form). Tools that replay the windows (the SUMO
+    /// bridge) read them from here, so the split rules exist once.
+    Windows(WindowsArgs),
+}
+
+/// Flags of `platoon data windows`.
+#[derive(clap::Args, Debug)]
+pub struct WindowsArgs {
+    /// The named split whose evaluation windows are written.
+    #[arg(long, default_value = "i80-lane2", conflicts_with = "data_path")]
+    pub split: String,
+    /// Your own data instead of a split (a tidy file or a folder of them), as `platoon eval --data`.
+    #[arg(long = "data", id = "data_path", value_name = "PATH")]
+    pub data_path: Option<PathBuf>,
+    #[command(flatten)]
+    pub data: DataDir,
+    #[command(flatten)]
+    pub prep: PrepArgs,
+    /// CSV file to write (whole or not at all); default: standard output.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// Flags of `platoon data extract-ngsim`.
@@ -55,7 +83,81 @@ pub fn run(c: DataCommand) -> Result<()> {
     match c {
         DataCommand::Summary { data, prep } => summary(&data, &prep),
         DataCommand::ExtractNgsim(a) => extract(&a),
+        DataCommand::Windows(a) => windows(&a),
     }
+}
+
+fn windows(a: &WindowsArgs) -> Result<()> {
+    let opts = a.prep.split_options()?;
+    let split = match &a.data_path {
+        Some(path) => split::load_path(path, &opts)
+            .with_context(|| format!("loading platoons from {}", path.display()))?,
+        None => a.data.load_split(&a.split, &opts)?,
+    };
+    let write = |w: &mut dyn std::io::Write| write_windows(w, &split.eval);
+    match &a.out {
+        Some(path) => crate::eval::write_atomically(path, write),
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = std::io::BufWriter::new(stdout.lock());
+            write(&mut lock)?;
+            std::io::Write::flush(&mut lock).context("writing to standard output")
+        }
+    }
+}
+
+/// The windows as CSV (columns in [`DataCommand::Windows`]; fields quoted where needed).
+fn write_windows(
+    w: &mut dyn std::io::Write,
+    windows: &[platoon_core::PlatoonWindow],
+) -> Result<()> {
+    let mut out = csv::Writer::from_writer(w);
+    out.write_record([
+        "window",
+        "source",
+        "span",
+        "start",
+        "t0_s",
+        "dt_s",
+        "flags",
+        "position_in_platoon",
+        "vehicle_id",
+        "length_m",
+        "length_known",
+        "k",
+        "x_m",
+        "v_mps",
+    ])?;
+    for win in windows {
+        let head = [
+            win.id.to_string(),
+            win.id.source.clone(),
+            win.id.span.to_string(),
+            win.id.start.to_string(),
+            win.t0.get().to_string(),
+            win.dt.get().to_string(),
+            win.flags.join(";"),
+        ];
+        for i in 0..win.vehicles() {
+            let (length, known) = match win.lengths[i] {
+                Some(l) => (l, "1"),
+                None => (crate::models::DEFAULT_VEHICLE_LENGTH, "0"),
+            };
+            for k in 0..win.samples() {
+                out.write_record(head.iter().map(String::as_str).chain([
+                    (i + 1).to_string().as_str(),
+                    win.vehicle_ids[i].as_str(),
+                    length.get().to_string().as_str(),
+                    known,
+                    k.to_string().as_str(),
+                    win.x[i][k].get().to_string().as_str(),
+                    win.v[i][k].get().to_string().as_str(),
+                ]))?;
+            }
+        }
+    }
+    out.flush()?;
+    Ok(())
 }
 
 fn summary(data: &DataDir, prep: &PrepArgs) -> Result<()> {

@@ -19,6 +19,7 @@ mod model_cmd;
 mod models;
 mod plots;
 mod progress;
+mod score_cmd;
 mod serve_cmd;
 #[cfg(feature = "train")]
 mod train_cmd;
@@ -53,6 +54,11 @@ enum Command {
     /// their recorded state and are then driven by the model alone, each from the generated state
     /// of the vehicle ahead. Writes DIR/metrics.json, DIR/trajectories.csv and SVG plots.
     Eval(eval::EvalArgs),
+    /// Score trajectories produced elsewhere (SUMO, another simulator) with the paper's metrics.
+    ///
+    /// Reads a CSV of recorded and generated positions per window, vehicle and sample (the
+    /// bridge's trajectories.csv), prints MAE, MMaAE, per-window and per-follower errors as JSON.
+    Score(score_cmd::ScoreArgs),
     /// Train an LSTM variant (Algorithms 1 and 2 with scheduled sampling) and save a checkpoint.
     ///
     /// Uses the fit part of the split's training windows; selects the epoch by closed-loop MAE on
@@ -198,6 +204,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Data(c) => data_cmd::run(c),
         Command::Eval(a) => eval::run(a),
+        Command::Score(a) => score_cmd::run(&a),
         Command::Bench(c) => bench::run(c),
         Command::Model(c) => model_cmd::run(c),
         Command::Calibrate(a) => calibrate_cmd::run(&a),

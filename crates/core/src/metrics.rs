@@ -30,20 +30,33 @@ impl WindowErrors {
     /// # Panics
     /// When the shapes differ (a caller bug: generation keeps the record's shape).
     pub fn new(recorded: &PlatoonWindow, generated: &PlatoonTrajectory) -> Self {
-        assert_eq!(recorded.x.len(), generated.x.len(), "vehicle counts differ");
-        let ae = (1..recorded.vehicles())
+        let metres = |x: &[Vec<crate::Metres>]| -> Vec<Vec<f64>> {
+            x.iter()
+                .map(|r| r.iter().map(|m| m.get()).collect())
+                .collect()
+        };
+        Self::from_positions(&metres(&recorded.x), &metres(&generated.x))
+            .expect("generation keeps the record's shape")
+    }
+
+    /// The same from plain positions, `[vehicle][sample]` in metres (vehicle 0 the leader):
+    /// trajectories produced elsewhere (SUMO, `platoon score`). `None` unless both have the same
+    /// vehicles and every vehicle the same number of samples.
+    pub fn from_positions(recorded: &[Vec<f64>], generated: &[Vec<f64>]) -> Option<Self> {
+        let samples = recorded.first().map_or(0, Vec::len);
+        if recorded.len() != generated.len()
+            || recorded.iter().chain(generated).any(|r| r.len() != samples)
+        {
+            return None;
+        }
+        let ae = (1..recorded.len())
             .map(|i| {
-                assert_eq!(
-                    recorded.x[i].len(),
-                    generated.x[i].len(),
-                    "sample counts differ"
-                );
-                (1..recorded.samples())
-                    .map(|t| (recorded.x[i][t] - generated.x[i][t]).abs().get())
+                (1..recorded[i].len())
+                    .map(|t| (recorded[i][t] - generated[i][t]).abs())
                     .collect()
             })
             .collect();
-        Self { ae }
+        Some(Self { ae })
     }
 
     /// Mean AE over followers and steps (this window's term of eq. 3).
@@ -219,6 +232,29 @@ mod tests {
     ///   → mean (1+0+2+3)/4 = 1.5, PMaAE 3.
     /// Window B: vehicle 2: 0, 0; vehicle 3: 0, 1 → mean 0.25, PMaAE 1.
     /// MAE = (1.5 + 0.25)/2 = 0.875; MMaAE = (3 + 1)/2 = 2.
+    /// Positions from elsewhere (SUMO): AE over followers 2..I and steps 2..T, by hand.
+    #[test]
+    fn errors_from_plain_positions() {
+        let rec = vec![vec![0.0, 1.0, 2.0]; 3];
+        let generated = vec![
+            vec![0.0, 1.0, 2.0],
+            vec![0.0, 2.0, 2.0],
+            vec![0.0, 1.0, 5.0],
+        ];
+        let e = WindowErrors::from_positions(&rec, &generated).unwrap();
+        assert_eq!(e.ae, vec![vec![1.0, 0.0], vec![0.0, 3.0]]);
+        assert_eq!((e.mae(), e.pmaae()), (1.0, 3.0));
+        let other = WindowErrors {
+            ae: vec![vec![0.0, 0.0], vec![0.0, 1.0]],
+        };
+        let m = Metrics::from_errors(&[e, other]);
+        assert_eq!((m.mae_m, m.mmaae_m), ((1.0 + 0.25) / 2.0, 2.0));
+        assert!(WindowErrors::from_positions(&rec, &generated[..2]).is_none());
+        let mut ragged = rec.clone();
+        ragged[2].pop();
+        assert!(WindowErrors::from_positions(&ragged, &ragged).is_none());
+    }
+
     #[test]
     fn hand_computed_example() {
         let ra = rec(vec![
