@@ -22,8 +22,8 @@ pub fn models_dir() -> PathBuf {
     )
 }
 
-/// A model as loaded from the command line, with what a server says about it.
-pub enum Loaded {
+/// A model folder or name as loaded, before it becomes a `CarFollowingModel`.
+enum Loaded {
     /// The paper's IDM (`idm`).
     PaperIdm,
     /// An IDM model file (`platoon calibrate`'s output).
@@ -36,7 +36,7 @@ pub enum Loaded {
 /// (`int-lstm` = `models/int-lstm`, `idm-calibrated`), or the path of a model folder — an LSTM
 /// checkpoint or an IDM model file, told apart by `model.json`'s `kind`. Used by eval, serve,
 /// bench and the experiments.
-pub fn load_spec(spec: &str) -> Result<Loaded> {
+fn load_spec(spec: &str) -> Result<Loaded> {
     if spec == "idm" {
         return Ok(Loaded::PaperIdm);
     }

@@ -11,8 +11,10 @@ use std::time::Duration;
 /// (`PLATOON_…`); all values are checked before anything binds.
 #[derive(clap::Args, Debug)]
 pub struct ServeArgs {
-    /// The model: `int-lstm` (shipped, default), `idm` (built-in, stateless, any dt), or a
-    /// checkpoint folder written by `platoon train`.
+    /// The model: `int-lstm` (shipped, default), `idm` (built-in, stateless, any dt), another
+    /// shipped model (`idm-calibrated`), a model folder (`platoon train`'s checkpoint or
+    /// `platoon calibrate`'s IDM file), or an ensemble `A+B` (the mean of their accelerations).
+    /// `GetModel` answers the model's own card (kind, hash, dt, inputs, domain, record).
     #[arg(long, env = "PLATOON_MODEL", default_value = models::SHIPPED_MODEL)]
     pub model: String,
     /// gRPC address. Loopback by default; any other address needs --token (or
@@ -87,17 +89,10 @@ impl ServeArgs {
     }
 }
 
-/// Loads a model for serving (the registry of [`models::load_spec`]).
+/// Loads a model for serving: the one registry ([`models::load`]; ensembles `A+B` too), described
+/// to clients by its own card.
 pub fn load_served(spec: &str) -> Result<ServedModel> {
-    Ok(match models::load_spec(spec)? {
-        models::Loaded::PaperIdm => ServedModel::idm(),
-        models::Loaded::Idm(f) => ServedModel::idm_with(
-            f.model(),
-            format!("sha256:{}", f.content_hash.clone().unwrap_or_default()),
-            Some(f.training.clone()),
-        ),
-        models::Loaded::Lstm(m) => ServedModel::lstm(*m),
-    })
+    Ok(ServedModel::new(std::sync::Arc::from(models::load(spec)?)))
 }
 
 /// Waits for SIGINT or SIGTERM.

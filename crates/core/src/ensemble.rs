@@ -5,6 +5,7 @@
 //! of separately generated trajectories. Per vehicle the ensemble's state row is the members'
 //! rows one after another: `[s_1 | s_2 | … | s_M]`, `state_len = Σ s_m`.
 
+use crate::card::{ModelCard, ModelKind};
 use crate::model::{CarFollowingModel, FollowerInput};
 use crate::units::{MetresPerSecondSquared, Seconds};
 
@@ -67,6 +68,36 @@ impl Ensemble {
 impl CarFollowingModel for Ensemble {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    /// Inputs: the first member's; the record lists every member's kind, name and hash; the
+    /// content hash is `ensemble:` + the members' hashes joined by `+` (it changes when any does).
+    fn card(&self) -> ModelCard {
+        let cards: Vec<ModelCard> = self.members.iter().map(|m| m.card()).collect();
+        ModelCard {
+            kind: ModelKind::Ensemble,
+            name: self.name.clone(),
+            content_hash: format!(
+                "ensemble:{}",
+                cards
+                    .iter()
+                    .map(|c| c.content_hash.as_str())
+                    .collect::<Vec<_>>()
+                    .join("+")
+            ),
+            dt: self.dt(),
+            inputs: cards.first().map_or(&[], |c| c.inputs),
+            state_floats: self.state_len(),
+            domain: None,
+            record: serde_json::json!({
+                "members": cards
+                    .iter()
+                    .map(|c| serde_json::json!({
+                        "kind": c.kind.as_str(), "name": c.name, "content_hash": c.content_hash,
+                    }))
+                    .collect::<Vec<_>>(),
+            }),
+        }
     }
 
     fn dt(&self) -> Option<Seconds> {
@@ -180,6 +211,24 @@ mod tests {
         let want1 = (11.0 + idm_a[1].get() + 3.0) / 3.0;
         assert!((a[0].get() - want0).abs() < 1e-12, "{a:?}");
         assert!((a[1].get() - want1).abs() < 1e-12, "{a:?}");
+    }
+
+    /// The card names every member; its hash changes when a member's does.
+    #[test]
+    fn card_lists_the_members() {
+        let e = Ensemble::new("e", vec![Box::new(Counter(1.0)), Box::new(Idm::paper())]).unwrap();
+        let c = e.card();
+        assert_eq!(c.kind, ModelKind::Ensemble);
+        assert_eq!(c.state_floats, 1);
+        assert_eq!(
+            c.content_hash,
+            "ensemble:unhashed+builtin:idm-paper-table-iii"
+        );
+        assert_eq!(c.record["members"][1]["kind"], "idm");
+        let mut calibrated = Idm::paper();
+        calibrated.params.accel = crate::MetresPerSecondSquared(1.0);
+        let e2 = Ensemble::new("e", vec![Box::new(Counter(1.0)), Box::new(calibrated)]).unwrap();
+        assert_ne!(e2.card().content_hash, c.content_hash);
     }
 
     #[test]

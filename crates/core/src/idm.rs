@@ -9,6 +9,7 @@
 //! `s` is the bumper-to-bumper gap (spacing − leader length). SUMO's IDM writes the same desired
 //! gap with `minGap` for s0 and `tau` for T.
 
+use crate::card::{self, ModelCard, ModelKind};
 use crate::model::{CarFollowingModel, FollowerInput};
 use crate::units::{Metres, MetresPerSecond, MetresPerSecondSquared, Seconds};
 use serde::{Deserialize, Serialize};
@@ -63,6 +64,10 @@ pub struct Idm {
     pub params: IdmParams,
     /// The name in tables and logs (`idm` for the paper's parameters).
     pub name: String,
+    /// The hex SHA-256 of the model file it came from (`None`: not from a file).
+    pub content_hash: Option<String>,
+    /// How the parameters were fitted (`null` when unknown or the paper's).
+    pub training: serde_json::Value,
 }
 
 impl Default for Idm {
@@ -82,6 +87,8 @@ impl Idm {
         Self {
             params,
             name: name.into(),
+            content_hash: None,
+            training: serde_json::Value::Null,
         }
     }
 
@@ -103,6 +110,31 @@ impl Idm {
 impl CarFollowingModel for Idm {
     fn name(&self) -> &str {
         &self.name
+    }
+    fn card(&self) -> ModelCard {
+        let p = &self.params;
+        let content_hash = match &self.content_hash {
+            Some(h) => format!("sha256:{h}"),
+            None if *p == IdmParams::PAPER => card::PAPER_IDM_HASH.into(),
+            None => "unhashed".into(),
+        };
+        ModelCard {
+            kind: ModelKind::Idm,
+            name: self.name.clone(),
+            content_hash,
+            dt: None,
+            inputs: card::IDM_INPUTS,
+            state_floats: 0,
+            domain: None,
+            record: serde_json::json!({
+                "parameters": {
+                    "a_mps2": p.accel.get(), "b_mps2": p.decel.get(),
+                    "v0_mps": p.desired_speed.get(), "s0_m": p.min_gap.get(),
+                    "T_s": p.time_headway.get(), "delta": p.delta,
+                },
+                "training": self.training,
+            }),
+        }
     }
     fn dt(&self) -> Option<Seconds> {
         None
@@ -127,6 +159,33 @@ impl CarFollowingModel for Idm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The card tells the paper's IDM (built in) from one read from a model file (its hash and
+    /// record) and carries the parameters.
+    #[test]
+    fn card_says_where_the_parameters_come_from() {
+        let paper = Idm::paper().card();
+        assert_eq!(
+            (paper.kind, paper.dt, paper.state_floats),
+            (ModelKind::Idm, None, 0)
+        );
+        assert_eq!(paper.content_hash, card::PAPER_IDM_HASH);
+        assert_eq!(paper.inputs[2].name, "gap");
+        assert_eq!(
+            paper.record["parameters"]["a_mps2"],
+            IdmParams::PAPER.accel.get()
+        );
+        assert!(paper.record["training"].is_null());
+        let mut file = Idm::with_params("idm-calibrated", IdmParams::PAPER);
+        file.params.min_gap = Metres(2.5);
+        assert_eq!(file.card().content_hash, "unhashed");
+        file.content_hash = Some("ab".repeat(32));
+        file.training = serde_json::json!({"fit": "x"});
+        let c = file.card();
+        assert_eq!(c.content_hash, format!("sha256:{}", "ab".repeat(32)));
+        assert_eq!(c.record["parameters"]["s0_m"], 2.5);
+        assert_eq!(c.record["training"]["fit"], "x");
+    }
 
     /// Hand-computed: v = 10, v_leader = 8, spacing 25 m, leader length 5 m → gap s = 20 m.
     /// √(a·b) = √2.8 = 1.673320; s* = 2 + 10·1.5 + 10·2/(2·1.673320) = 2 + 15 + 5.976143 = 22.976143.

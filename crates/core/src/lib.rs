@@ -39,6 +39,7 @@
 //! ```
 
 pub mod calibrate;
+pub mod card;
 pub mod drive;
 pub mod ensemble;
 pub mod generate;
@@ -48,8 +49,10 @@ pub mod metrics;
 pub mod model;
 pub mod platoon;
 pub mod rng;
+pub mod safety;
 pub mod units;
 
+pub use card::{InputDefinition, ModelCard, ModelKind};
 pub use drive::{
     DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, OperatingDomain, PassPoint, Situation,
     VehicleLimits, same_dt,
@@ -61,4 +64,5 @@ pub use kinematics::{VehicleState, euler_step};
 pub use metrics::{Metrics, Quantiles, WindowErrors};
 pub use model::{CarFollowingModel, FollowerInput};
 pub use platoon::{PlatoonTrajectory, PlatoonWindow, WindowId};
+pub use safety::Safety;
 pub use units::{Metres, MetresPerSecond, MetresPerSecondSquared, Seconds};

@@ -1,6 +1,7 @@
 //! The one car-following interface that IDM, the LSTM, offline generation, the server and the SUMO
 //! bridge all share.
 
+use crate::card::{ModelCard, ModelKind};
 use crate::units::{Metres, MetresPerSecond, MetresPerSecondSquared, Seconds};
 
 /// What a follower sees at one decision step.
@@ -49,6 +50,21 @@ pub trait CarFollowingModel: Send + Sync {
 
     /// Number of `f32` of carried state per vehicle (0 for IDM).
     fn state_len(&self) -> usize;
+    /// What the model says about itself (kind, hash, dt, inputs, domain, record). Models of
+    /// the project override it; the default describes a model that wrote no card
+    /// ([`ModelKind::Other`], unhashed).
+    fn card(&self) -> ModelCard {
+        ModelCard {
+            kind: ModelKind::Other,
+            name: self.name().to_string(),
+            content_hash: "unhashed".into(),
+            dt: self.dt(),
+            inputs: &[],
+            state_floats: self.state_len(),
+            domain: None,
+            record: serde_json::Value::Null,
+        }
+    }
 
     /// Advances `inputs.len()` vehicles by one step.
     ///

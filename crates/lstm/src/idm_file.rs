@@ -40,9 +40,13 @@ pub struct IdmFile {
 }
 
 impl IdmFile {
-    /// The model.
+    /// The model, carrying the file's content hash and training record into its card.
     pub fn model(&self) -> Idm {
-        Idm::with_params(self.name.clone(), self.params)
+        Idm {
+            content_hash: self.content_hash.clone(),
+            training: self.training.clone(),
+            ..Idm::with_params(self.name.clone(), self.params)
+        }
     }
 }
 

@@ -410,6 +410,22 @@ impl CarFollowingModel for LstmModel {
         &self.name
     }
 
+    fn card(&self) -> platoon_core::ModelCard {
+        platoon_core::ModelCard {
+            kind: platoon_core::ModelKind::Lstm,
+            name: self.name.clone(),
+            content_hash: self
+                .content_hash
+                .as_ref()
+                .map_or_else(|| "unhashed".to_string(), |h| format!("sha256:{h}")),
+            dt: Some(self.dt),
+            inputs: platoon_core::card::LSTM_INPUTS,
+            state_floats: self.state_len,
+            domain: self.domain.clone(),
+            record: self.training.clone(),
+        }
+    }
+
     fn dt(&self) -> Option<Seconds> {
         Some(self.dt)
     }

@@ -25,9 +25,7 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::Device;
 use platoon_core::rng::SplitMix64;
-use platoon_core::{
-    GenerationOptions, Metres, Metrics, PlatoonWindow, Seconds, WindowErrors, generate,
-};
+use platoon_core::{GenerationOptions, Metrics, PlatoonWindow, Seconds, WindowErrors, generate};
 use platoon_lstm::{LstmModel, LstmWeights, Normalizer};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -309,7 +307,7 @@ pub fn closed_loop_metrics(
         &model,
         windows,
         GenerationOptions {
-            default_length: Metres(4.7),
+            default_length: platoon_core::DEFAULT_LEADER_LENGTH,
         },
     )
     .ok()?;

@@ -9,6 +9,7 @@
 //! - [`error`]: why a step was refused, and its one mapping to a gRPC status;
 //! - [`session`]: one simulation's state, stepped by batches;
 //! - [`service`]: the tonic service (sessions, limits, eviction, metrics);
+//! - [`limits`]: the limits and defaults a server runs with;
 //! - [`server`]: configuration, authentication, health, reflection, graceful shutdown;
 //! - [`metrics`]: Prometheus counters and the `/metrics` endpoint;
 //! - [`loadgen`]: the load generator behind `platoon bench server`.
@@ -16,6 +17,7 @@
 pub mod batch;
 mod dropin;
 pub mod error;
+pub mod limits;
 pub mod loadgen;
 pub mod metrics;
 pub mod served;

@@ -43,84 +43,46 @@ impl std::fmt::Debug for ServedModel {
     }
 }
 
-fn input(name: &str, unit: &str, definition: &str) -> pb::InputDefinition {
-    pb::InputDefinition {
-        name: name.into(),
-        unit: unit.into(),
-        definition: definition.into(),
-    }
-}
-
 impl ServedModel {
-    /// The built-in IDM with the paper's Table III parameters (stateless, any dt).
-    pub fn idm() -> Self {
-        Self::idm_with(Idm::paper(), "builtin:idm-paper-table-iii".into(), None)
-    }
-
-    /// An IDM with its own parameters (a calibrated IDM's model file): its content hash and
-    /// the record of how it was fitted.
-    pub fn idm_with(model: Idm, content_hash: String, training: Option<serde_json::Value>) -> Self {
-        let p = model.params;
+    /// Any model, described by its own card ([`CarFollowingModel::card`]): what `GetModel`
+    /// answers is the card, on the wire.
+    pub fn new(model: Arc<dyn CarFollowingModel>) -> Self {
+        let card = model.card();
         let info = pb::ModelInfo {
-            name: model.name.clone(),
-            content_hash,
-            dt_s: 0.0,
-            inputs: vec![
-                input("speed", "m/s", "speed_mps"),
-                input("delta_v", "m/s", "leader_speed_mps - speed_mps"),
-                input(
-                    "gap",
-                    "m",
-                    "spacing_m - leader_length_m (bumper to bumper), floored at 0.1 m",
-                ),
-            ],
-            kind: "idm".into(),
-            state_floats_per_vehicle: 0,
-            training_json: serde_json::json!({
-                "parameters": {
-                    "a_mps2": p.accel.get(), "b_mps2": p.decel.get(),
-                    "v0_mps": p.desired_speed.get(), "s0_m": p.min_gap.get(),
-                    "T_s": p.time_headway.get(), "delta": p.delta,
-                },
-                "training": training,
-            })
-            .to_string(),
+            name: card.name,
+            content_hash: card.content_hash,
+            dt_s: card.dt.map_or(0.0, Seconds::get),
+            inputs: card
+                .inputs
+                .iter()
+                .map(|i| pb::InputDefinition {
+                    name: i.name.into(),
+                    unit: i.unit.into(),
+                    definition: i.definition.into(),
+                })
+                .collect(),
+            kind: card.kind.as_str().into(),
+            state_floats_per_vehicle: card.state_floats as u32,
+            training_json: card.record.to_string(),
             default_leader_length_m: DEFAULT_LEADER_LENGTH.get(),
             free_road_spacing_m: FREE_ROAD_SPACING.get(),
-            domain: None,
+            domain: card.domain.as_ref().map(domain_info),
         };
         Self {
-            model: Arc::new(model),
-            domain: None,
+            domain: card.domain,
+            model,
             info,
         }
+    }
+
+    /// The built-in IDM with the paper's Table III parameters (stateless, any dt).
+    pub fn idm() -> Self {
+        Self::new(Arc::new(Idm::paper()))
     }
 
     /// A learned LSTM model (from a checkpoint folder).
     pub fn lstm(model: LstmModel) -> Self {
-        let info = pb::ModelInfo {
-            name: model.name().to_string(),
-            content_hash: model
-                .content_hash()
-                .map_or_else(|| "unhashed".to_string(), |h| format!("sha256:{h}")),
-            dt_s: model.trained_dt().get(),
-            inputs: vec![
-                input("speed", "m/s", "speed_mps"),
-                input("delta_v", "m/s", "leader_speed_mps - speed_mps"),
-                input("spacing", "m", "spacing_m (front to front)"),
-            ],
-            kind: "lstm".into(),
-            state_floats_per_vehicle: model.state_len() as u32,
-            training_json: model.training().to_string(),
-            default_leader_length_m: DEFAULT_LEADER_LENGTH.get(),
-            free_road_spacing_m: FREE_ROAD_SPACING.get(),
-            domain: model.domain().map(domain_info),
-        };
-        Self {
-            domain: model.domain().cloned(),
-            model: Arc::new(model),
-            info,
-        }
+        Self::new(Arc::new(model))
     }
 
     /// The region of inputs the model's training data covers, if recorded.

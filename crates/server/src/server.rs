@@ -1,5 +1,6 @@
 //! Configuration, authentication, health, reflection and graceful shutdown around the service.
 
+pub use crate::limits::Limits;
 use crate::metrics::Metrics;
 use crate::pb;
 use crate::pb::car_following_server::CarFollowingServer;
@@ -12,36 +13,6 @@ use tokio::net::TcpListener;
 use tokio::sync::oneshot;
 use tonic::service::interceptor::InterceptedService;
 use tonic::{Request, Status};
-
-/// Limits and defaults that protect a long-running server.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits {
-    /// Most sessions open at once.
-    pub max_sessions: usize,
-    /// Most vehicles one session may hold.
-    pub max_vehicles_per_session: usize,
-    /// Largest request accepted, in bytes of encoded protobuf.
-    pub max_message_bytes: usize,
-    /// Default idle timeout of a vehicle.
-    pub vehicle_idle: Duration,
-    /// Default idle timeout of a session.
-    pub session_idle: Duration,
-    /// How often idle sessions and vehicles are looked for.
-    pub sweep_interval: Duration,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Self {
-            max_sessions: 256,
-            max_vehicles_per_session: 50_000,
-            max_message_bytes: 16 << 20,
-            vehicle_idle: Duration::from_secs(60),
-            session_idle: Duration::from_secs(600),
-            sweep_interval: Duration::from_secs(1),
-        }
-    }
-}
 
 /// How to run the server.
 #[derive(Clone, Debug)]
@@ -114,7 +85,7 @@ impl ServerConfig {
             ("--session-idle-timeout", l.session_idle),
             ("sweep interval", l.sweep_interval),
         ] {
-            if d.is_zero() || d > crate::service::MAX_TIMEOUT {
+            if d.is_zero() || d > crate::limits::MAX_TIMEOUT {
                 return bad(format!(
                     "{flag} must be between 0 and 24 h (exclusive of 0)"
                 ));

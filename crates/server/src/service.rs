@@ -1,11 +1,11 @@
 //! The `platoon.v1.CarFollowing` service: session table, limits, eviction, metrics.
 
 use crate::batch::StepBatch;
+use crate::limits::{Limits, MAX_TIMEOUT};
 use crate::metrics::{Method, Metrics};
 use crate::pb;
 use crate::pb::car_following_server::CarFollowing;
 use crate::served::ServedModel;
-use crate::server::Limits;
 use crate::session::{Safety, Session, SessionOptions};
 use platoon_core::Seconds;
 use std::collections::{HashMap, VecDeque};
@@ -14,9 +14,6 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
-
-/// Longest idle timeout a client may ask for.
-pub const MAX_TIMEOUT: Duration = Duration::from_secs(24 * 3600);
 
 /// How many closed or evicted session ids are remembered, to tell a late client why its session
 /// is gone.

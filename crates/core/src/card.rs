@@ -1,0 +1,109 @@
+//! What a model says about itself: [`ModelCard`], returned by every [`CarFollowingModel`]
+//! ([`CarFollowingModel::card`]). The server's `GetModel`, `platoon eval`'s tables and the
+//! bridge read it instead of restating what each model kind is.
+//!
+//! [`CarFollowingModel`]: crate::CarFollowingModel
+//! [`CarFollowingModel::card`]: crate::CarFollowingModel::card
+
+use crate::drive::OperatingDomain;
+use crate::units::Seconds;
+
+/// The kinds of model the project knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelKind {
+    /// The Intelligent Driver Model (the paper's or a calibrated one); stateless, any dt.
+    Idm,
+    /// A learned LSTM car-following model (a checkpoint).
+    Lstm,
+    /// The mean of several models' accelerations.
+    Ensemble,
+    /// A model outside the project (tests, experiments) that wrote no card of its own.
+    Other,
+}
+
+impl ModelKind {
+    /// The name used on the wire (`ModelInfo.kind`) and in files: `idm`, `lstm`, `ensemble`,
+    /// `other`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ModelKind::Idm => "idm",
+            ModelKind::Lstm => "lstm",
+            ModelKind::Ensemble => "ensemble",
+            ModelKind::Other => "other",
+        }
+    }
+}
+
+/// One input a model reads, as `GetModel` documents it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InputDefinition {
+    /// `speed`, `delta_v`, `spacing`, `gap`.
+    pub name: &'static str,
+    /// `m/s`, `m`.
+    pub unit: &'static str,
+    /// How it is computed from a step request's columns.
+    pub definition: &'static str,
+}
+
+/// What a learned model reads (front-to-front spacing).
+pub const LSTM_INPUTS: &[InputDefinition] = &[
+    InputDefinition {
+        name: "speed",
+        unit: "m/s",
+        definition: "speed_mps",
+    },
+    InputDefinition {
+        name: "delta_v",
+        unit: "m/s",
+        definition: "leader_speed_mps - speed_mps",
+    },
+    InputDefinition {
+        name: "spacing",
+        unit: "m",
+        definition: "spacing_m (front to front)",
+    },
+];
+
+/// What IDM reads (the bumper gap).
+pub const IDM_INPUTS: &[InputDefinition] = &[
+    InputDefinition {
+        name: "speed",
+        unit: "m/s",
+        definition: "speed_mps",
+    },
+    InputDefinition {
+        name: "delta_v",
+        unit: "m/s",
+        definition: "leader_speed_mps - speed_mps",
+    },
+    InputDefinition {
+        name: "gap",
+        unit: "m",
+        definition: "spacing_m - leader_length_m (bumper to bumper), floored at 0.1 m",
+    },
+];
+
+/// The content hash of the built-in IDM with the paper's Table III parameters.
+pub const PAPER_IDM_HASH: &str = "builtin:idm-paper-table-iii";
+
+/// A model's description.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelCard {
+    /// Its kind.
+    pub kind: ModelKind,
+    /// Its name in tables and logs.
+    pub name: String,
+    /// `sha256:` + 64 hex digits of its file's content, [`PAPER_IDM_HASH`], or `unhashed`.
+    pub content_hash: String,
+    /// The decision interval it was fitted at; `None` when any dt is fine.
+    pub dt: Option<Seconds>,
+    /// What it reads, in order.
+    pub inputs: &'static [InputDefinition],
+    /// `f32` of carried state per vehicle.
+    pub state_floats: usize,
+    /// The region of inputs its training data covers, where recorded.
+    pub domain: Option<OperatingDomain>,
+    /// Its record: an LSTM checkpoint's training record; for IDM `{"parameters": …,
+    /// "training": how they were fitted or null}`; for an ensemble its members' cards.
+    pub record: serde_json::Value,
+}
