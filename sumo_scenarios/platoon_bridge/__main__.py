@@ -200,7 +200,7 @@ def cmd_bench(a) -> int:
     from . import bench
     sizes = [int(x) for x in a.vehicles.split(",")]
     rows = bench.run(sizes, a.steps,
-                     lambda: _session(a, "platoon_bridge bench", 0.5, drop_in=True),
+                     lambda: _session(a, "platoon_bridge bench", bench.STEP_S, drop_in=True),
                      use_traci=a.traci)
     print(f"{'vehicles':>8} {'SUMO alone':>11} {'co-sim':>8} {'ratio':>6}   of the co-sim step: "
           f"{'SUMO step':>9} {'reading':>8} {'gRPC':>7} {'applying':>8}   "

@@ -4,7 +4,7 @@ user compares with), measured in one run, with the breakdown of the co-simulated
 step, reading SUMO, the gRPC call, applying the speeds (the ratio is what to compare).
 
 The scenario: N cars (the paper's IDM as vType) spread over the 6 lanes of a straight 12 km road,
-all inserted at t = 0 at 20 m/s with 30 m spacing; ``--steps`` steps of 0.5 s after ``--warmup``.
+all inserted at t = 0 at 20 m/s with 30 m spacing; ``--steps`` steps of ``STEP_S`` (0.5 s) after ``--warmup``.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from . import scenario
 from .sim import NEUTRAL_FLAGS, Sumo
 
 LANES = 6
+STEP_S = 0.5  # the bench scenario's step length (the shipped model's dt: one decision per step)
 
 
 def build(tmp: Path, n: int, steps: int) -> Path:
@@ -29,7 +30,7 @@ def build(tmp: Path, n: int, steps: int) -> Path:
                    capture_output=True)
     lines = ['<routes>',
              '<vType id="car" length="4.7" minGap="2.0" carFollowModel="IDM" accel="1.4" decel="2.0" '
-             'tau="1.5" delta="4" stepping="0.5" speedDev="0" maxSpeed="30"/>',
+             f'tau="1.5" delta="4" stepping="{STEP_S}" speedDev="0" maxSpeed="30"/>',
              '<route id="r" edges="road"/>']
     per_lane = (n + LANES - 1) // LANES
     for k in range(n):
@@ -41,7 +42,8 @@ def build(tmp: Path, n: int, steps: int) -> Path:
     (tmp / "b.rou.xml").write_text("\n".join(lines))
     (tmp / "b.sumocfg").write_text(
         '<configuration><input><net-file value="b.net.xml"/><route-files value="b.rou.xml"/>'
-        f'</input><time><end value="{(steps + 10) * 0.5}"/><step-length value="0.5"/></time></configuration>')
+        f'</input><time><end value="{(steps + 10) * STEP_S}"/><step-length value="{STEP_S}"/></time>'
+        '</configuration>')
     return tmp / "b.sumocfg"
 
 
@@ -69,7 +71,7 @@ def run(sizes: list[int], steps: int, session_factory, use_traci: bool = False, 
     for n in sizes:
         with tempfile.TemporaryDirectory(prefix="platoon-bench.") as tmp:
             cfg = build(Path(tmp), n, steps + warmup)
-            end = (steps + warmup) * 0.5
+            end = (steps + warmup) * STEP_S
             alone = sumo_alone(cfg, steps + warmup, use_traci)[warmup:]
             with session_factory() as s:
                 drv = scenario.run(cfg, s, ["car"], end, use_traci=use_traci, record=False)

@@ -35,8 +35,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .client import IdMap, Session
+from .controller import ServerDriver
 from .data import Window
-from .errors import ServerLost, SumoError
+from .errors import SumoError
 from .output import write_atomically
 from .resources import shipped
 from .sim import Sumo
@@ -140,8 +141,8 @@ def _run(sumo: Sumo, windows, ids, session, dt, n_samp, idm, on_server_loss, log
     idmap = IdMap()
     removed: set[str] = set()
     ended: list[int] = []
-    server_lost = None
-    sumo_driven = session is None
+    driver = ServerDriver(sumo, session, dt, on_server_loss, log,
+                          "SUMO's IDM drives these and all later followers")
     steps = 0
     lane = {"s": f"hw_{LANE_INDEX}", "i": f"hw_idm_{LANE_INDEX}"}
     while done < len(windows):
@@ -150,7 +151,7 @@ def _run(sumo: Sumo, windows, ids, session, dt, n_samp, idm, on_server_loss, log
         with sumo.guard("reading the simulation"):
             for vid in S.getDepartedIDList():
                 j, i, copy = ids[vid]
-                if i > 0 and copy == "s" and not sumo_driven:
+                if i > 0 and copy == "s" and driver.driving:
                     V.setSpeedMode(vid, 0)
                 V.setLaneChangeMode(vid, 0)
                 if i == 0:
@@ -201,7 +202,7 @@ def _run(sumo: Sumo, windows, ids, session, dt, n_samp, idm, on_server_loss, log
                 for copy in copies:
                     lid = f"w{j}.1" + ("" if copy == "s" else ".idm")
                     V.setSpeed(lid, max(0.0, w.v[0][k + 1]))
-            if sumo_driven:
+            if not driver.driving:
                 r.driven_by_sumo = True
                 continue
             for i in range(1, w.vehicles):
@@ -221,29 +222,13 @@ def _run(sumo: Sumo, windows, ids, session, dt, n_samp, idm, on_server_loss, log
         for j in finished:
             del active[j]
             done += 1
-        if sumo_driven or not (req_ids or ended):
+        if not driver.driving or not (req_ids or ended):
             continue
-        try:
-            res = session.step(req_ids, req_v, req_lv, req_s, req_ll, ended_ids=ended,
-                               names=req_names)
-        except ServerLost as e:
-            if on_server_loss != "sumo":
-                raise
-            server_lost = {"step": e.step, "sim_time_s": S.getTime(), "vehicles": e.vehicles,
-                           "detail": e.detail}
-            log(f"warning: {e}; SUMO's IDM drives these and all later followers")
-            sumo_driven = True
-            with sumo.guard("handing vehicles back to SUMO"):
-                for name in req_names:
-                    V.setSpeed(name, -1)
-                    V.setSpeedMode(name, 31)
+        if driver.drive(req_names, req_ids, req_v, req_lv, req_s, req_ll, ended=ended):
+            ended = []
+        else:
             for j in active:
                 runs[j].driven_by_sumo = True
-            continue
-        ended = []
-        with sumo.guard("applying accelerations"):
-            for name, v, a in zip(req_names, req_v, res.acceleration):
-                V.setSpeed(name, max(0.0, v + a * dt))
     wall = time.perf_counter() - t_start
     model = {}
     if session is not None:
@@ -251,7 +236,7 @@ def _run(sumo: Sumo, windows, ids, session, dt, n_samp, idm, on_server_loss, log
         model = {"name": m.name, "content_hash": m.content_hash, "kind": m.kind, "dt_s": m.dt_s}
     return ReplayResult(runs, model, sumo.backend, sumo.version, wall, steps,
                         session.calls if session else 0, session.call_s if session else 0.0,
-                        server_lost)
+                        driver.lost)
 
 
 

@@ -47,7 +47,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .client import IdMap, Session
-from .errors import ServerLost, UsageError
+from .controller import ServerDriver
+from .errors import UsageError
 from .output import write_atomically, write_bytes_atomically
 from .resources import shipped
 from .sim import NEUTRAL_FLAGS, Sumo
@@ -1073,6 +1074,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     res = ScenarioResult(cfg, sumo.backend, sumo.version, sorted(driven_types), dt, end, model,
                          observed_types=sorted(observed))
     idmap = IdMap()
+    no_leader_length = session.model.default_leader_length_m if session is not None else 0.0
     vtype_params = _Types(T)
     ctrl: list[str] = []       # driven vehicles now in the network
     ctrl_set: set[str] = set()
@@ -1151,6 +1153,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     speeds: dict[str, float] = {}
     sumo_held: set[str] = set()   # driven vehicles SUMO drives into and through a stop
     sumo_driven = session is None
+    driver = ServerDriver(sumo, session, dt, on_server_loss, log,
+                          "SUMO's own model drives them from now on")
     t0 = time.perf_counter()
     with sumo.guard("network"):
         loop = _loop_offsets(E, L)
@@ -1399,7 +1403,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     if lp is not None and (lp - lv) / dt > ldecel:
                         ldecel = (lp - lv) / dt
                 else:
-                    lv, sp, ll, ldecel = v, 0.0, 4.7, decel
+                    # No leader (has_leader False): the server takes a free road; the
+                    # length sent is its own default, from GetModel.
+                    lv, sp, ll, ldecel = v, 0.0, no_leader_length, decel
                 d_stop = (stops_of.distance(vid, lane, pos, v, decel, mingap)
                           if stops_of.next.get(vid) is not None else math.inf)
                 if d_stop is None:
@@ -1434,35 +1440,22 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                            cols))
         t_call = time.perf_counter()
         if drive and req["ids"]:
-            try:
-                r = session.step(req["ids"], req["v"], req["lv"], req["s"], req["ll"], req["has"],
-                                 ended, names=names, drop_in={
-                                     "allowed_speed_mps": req["allowed"],
-                                     "max_accel_mps2": req["accel"], "decel_mps2": req["decel"],
-                                     "emergency_decel_mps2": req["edecel"],
-                                     "min_gap_m": req["mingap"], "time_headway_s": req["tau"],
-                                     "leader_decel_mps2": req["ldecel"],
-                                     "stop_distance_m": req["stop"],
-                                     "pass_distance_m": req["pass_d"],
-                                     "pass_time_s": req["pass_t"]})
-            except ServerLost as e:
-                if on_server_loss != "sumo":
-                    raise
-                res.server_lost = {"step": e.step, "sim_time_s": now, "vehicles": e.vehicles,
-                                   "detail": e.detail}
-                log(f"warning: {e}; SUMO's own model drives them from now on")
+            if not driver.drive(names, req["ids"], req["v"], req["lv"], req["s"], req["ll"],
+                                req["has"], ended, hand_back=ctrl, drop_in={
+                                    "allowed_speed_mps": req["allowed"],
+                                    "max_accel_mps2": req["accel"], "decel_mps2": req["decel"],
+                                    "emergency_decel_mps2": req["edecel"],
+                                    "min_gap_m": req["mingap"], "time_headway_s": req["tau"],
+                                    "leader_decel_mps2": req["ldecel"],
+                                    "stop_distance_m": req["stop"],
+                                    "pass_distance_m": req["pass_d"],
+                                    "pass_time_s": req["pass_t"]}):
+                res.server_lost = driver.lost
                 sumo_driven = True
-                with sumo.guard("handing vehicles back to SUMO"):
-                    for vid in ctrl:
-                        V.setSpeed(vid, -1)
-                        V.setSpeedMode(vid, 31)
                 ctrl, ctrl_set = [], set()
                 continue
             ended = []
-            t_apply = time.perf_counter()
-            with sumo.guard("applying accelerations"):
-                for vid, v, a in zip(names, req["v"], r.acceleration):
-                    V.setSpeed(vid, max(0.0, v + a * dt))
+            t_apply = t_call + driver.call_s
         t_done = time.perf_counter()
         t_apply = t_apply or t_done
         res.phase_s.append((t_read - t_step, t_call - t_read, t_apply - t_call, t_done - t_apply))
