@@ -29,7 +29,7 @@ pub struct EvalArgs {
     #[arg(long, default_value = models::SHIPPED_MODEL)]
     pub model: String,
     /// The named split whose evaluation windows are generated (`platoon data summary` lists
-    /// them: i80-lane2, holdout-i80, holdout-astazero-human, holdout-astazero-acc).
+    /// every split with its description and counts).
     #[arg(long, default_value = "i80-lane2", conflicts_with = "data_path")]
     pub split: String,
     /// Score your own data instead of a split: a tidy platoon file (.csv or .csv.gz, the columns

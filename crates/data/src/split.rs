@@ -130,6 +130,12 @@ pub const SPLITS: &[SplitSpec] = &[
         },
     },
     SplitSpec {
+        name: "holdout-astazero",
+        description: "evaluation = every OpenACC AstaZero test-track run (human and ACC followers), training = NGSIM I-80: a model fitted on a congested freeway, scored on a test track",
+        files: &[],
+        eval: EvalSelector::Source("openacc_astazero"),
+    },
+    SplitSpec {
         name: "holdout-astazero-acc",
         description: "evaluation = the OpenACC AstaZero runs with followers on commercial ACC, training = every other span",
         files: &[],
