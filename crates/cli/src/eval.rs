@@ -4,9 +4,7 @@
 use crate::models::{self, DEFAULT_VEHICLE_LENGTH};
 use crate::{DataDir, PrepArgs, plots, progress};
 use anyhow::{Context, Result, bail};
-use platoon_core::{
-    GenerationOptions, Metrics, PlatoonTrajectory, PlatoonWindow, WindowErrors, generate,
-};
+use platoon_core::{Metrics, PlatoonTrajectory, PlatoonWindow, WindowErrors};
 use platoon_data::split::{self, SourceCounts};
 use serde::Serialize;
 use std::io::Write;
@@ -318,67 +316,7 @@ fn print_counts(counts: &[SourceCounts]) {
     }
 }
 
-/// A model's offline generation of a set of windows, scored.
-pub struct Scored {
-    /// One generated trajectory per window.
-    pub generated: Vec<PlatoonTrajectory>,
-    /// Per-window errors.
-    pub errors: Vec<WindowErrors>,
-    /// Metrics over all windows.
-    pub metrics: Metrics,
-    /// Metrics over the windows without artefact flags.
-    pub unflagged: Metrics,
-}
-
-/// Generates every window with `model` (leader prescribed) and scores it against the record.
-pub fn score(
-    model: &dyn platoon_core::CarFollowingModel,
-    windows: &[PlatoonWindow],
-) -> Result<Scored> {
-    let generated = generate(
-        model,
-        windows,
-        GenerationOptions {
-            default_length: DEFAULT_VEHICLE_LENGTH,
-        },
-    )?;
-    let errors: Vec<WindowErrors> = windows
-        .iter()
-        .zip(&generated)
-        .map(|(w, g)| WindowErrors::new(w, g))
-        .collect();
-    let clean: Vec<WindowErrors> = windows
-        .iter()
-        .zip(&errors)
-        .filter(|(w, _)| w.flags.is_empty())
-        .map(|(_, e)| e.clone())
-        .collect();
-    Ok(Scored {
-        metrics: Metrics::from_errors(&errors),
-        unflagged: Metrics::from_errors(&clean),
-        errors,
-        generated,
-    })
-}
-
-/// The window whose leader's speed range is largest (a traffic oscillation, as in the paper's
-/// Fig. 9), among the windows without artefact flags when there are any: a position jump in the
-/// record would otherwise look like the largest oscillation.
-pub fn oscillation_window(windows: &[PlatoonWindow]) -> usize {
-    let range = |w: &PlatoonWindow| {
-        let (lo, hi) = w.v[0]
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
-                (lo.min(s.get()), hi.max(s.get()))
-            });
-        hi - lo
-    };
-    let any_clean = windows.iter().any(|w| w.flags.is_empty());
-    (0..windows.len())
-        .filter(|&k| !any_clean || windows[k].flags.is_empty())
-        .max_by(|&a, &b| range(&windows[a]).total_cmp(&range(&windows[b])))
-        .unwrap_or(0)
-}
+pub use platoon_core::score::{Scored, oscillation_window, score};
 
 fn write_trajectories(
     w: &mut dyn Write,

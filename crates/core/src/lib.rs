@@ -50,6 +50,7 @@ pub mod model;
 pub mod platoon;
 pub mod rng;
 pub mod safety;
+pub mod score;
 pub mod units;
 
 pub use card::{InputDefinition, ModelCard, ModelKind};

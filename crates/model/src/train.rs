@@ -25,7 +25,7 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::Device;
 use platoon_core::rng::SplitMix64;
-use platoon_core::{GenerationOptions, Metrics, PlatoonWindow, Seconds, WindowErrors, generate};
+use platoon_core::{Metrics, PlatoonWindow, Seconds};
 use platoon_lstm::{LstmModel, LstmWeights, Normalizer};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -302,21 +302,9 @@ pub fn closed_loop_metrics(
     windows: &[PlatoonWindow],
 ) -> Option<Metrics> {
     let model = LstmModel::new("validation", dt, *norm, weights.clone()).ok()?;
-    // The LSTM ignores vehicle lengths; the default only fills the interface.
-    let generated = generate(
-        &model,
-        windows,
-        GenerationOptions {
-            default_length: platoon_core::DEFAULT_LEADER_LENGTH,
-        },
-    )
-    .ok()?;
-    let errors: Vec<WindowErrors> = windows
-        .iter()
-        .zip(&generated)
-        .map(|(w, g)| WindowErrors::new(w, g))
-        .collect();
-    Some(Metrics::from_errors(&errors))
+    platoon_core::score::score(&model, windows)
+        .ok()
+        .map(|s| s.metrics)
 }
 
 /// Trains a model. `on_epoch` is called after every epoch (progress bars, logs).
