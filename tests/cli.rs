@@ -218,9 +218,17 @@ fn score_reproduces_eval_from_its_trajectories() {
     .unwrap();
     let s = &scored["scores"]["x_generated_m"];
     assert_eq!(s["windows"], m["windows"]);
-    for key in ["mae_m", "mmaae_m"] {
-        let (a, b) = (s[key].as_f64().unwrap(), m[key].as_f64().unwrap());
-        assert!((a - b).abs() < 1e-4, "{key}: {a} vs {b}");
+    // The window to plot is the one eval plotted.
+    let k = scored["oscillation_window"].as_u64().unwrap() as usize;
+    let id = scored["windows"][k].as_str().unwrap();
+    let svg = std::fs::read_to_string(dir.join("trajectories.svg")).unwrap();
+    assert!(svg.contains(id), "eval plotted another window than {id}");
+    for (got, want) in [(s, &m), (&s["unflagged"], &m["unflagged"])] {
+        assert_eq!(got["windows"], want["windows"]);
+        for key in ["mae_m", "mmaae_m"] {
+            let (a, b) = (got[key].as_f64().unwrap(), want[key].as_f64().unwrap());
+            assert!((a - b).abs() < 1e-4, "{key}: {a} vs {b}");
+        }
     }
     // The first sample of vehicle 2 of the first window left out.
     let text = std::fs::read_to_string(&traj).unwrap();

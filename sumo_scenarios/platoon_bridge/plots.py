@@ -8,20 +8,6 @@ from html import escape
 COLOURS = ["#000000", "#1f77b4", "#d62728", "#2ca02c", "#9467bd"]
 
 
-def oscillation_window(windows) -> int:
-    """The window whose leader's speed range is largest, among the unflagged ones if any (as
-    ``platoon eval`` picks the window of trajectories.svg)."""
-    any_clean = any(not w.flags for w in windows)
-    best, best_r = 0, -1.0
-    for k, w in enumerate(windows):
-        if any_clean and w.flags:
-            continue
-        r = max(w.v[0]) - min(w.v[0])
-        if r > best_r:
-            best, best_r = k, r
-    return best
-
-
 def line_svg(title: str, xlabel: str, ylabel: str, series: list[tuple[str, str, str, list, list]],
              width: int = 760, height: int = 460) -> str:
     """``series``: (label, colour, dash, xs, ys)."""

@@ -259,7 +259,8 @@ def _write_trajectories(f, result: ReplayResult) -> None:
 
 def _platoon_score(result: ReplayResult, columns: list[str], binary: Path | None) -> dict:
     """``platoon score`` on this replay's trajectories: the paper's metrics exist once, in
-    ``crates/core/src/metrics.rs``. Returns ``{column: metrics}``."""
+    ``crates/core/src/metrics.rs``. Returns its JSON: ``scores`` (``{column: metrics}``) and
+    ``oscillation_window`` (the index of the window to plot)."""
     from .errors import UsageError
     from .server import find_binary
     exe = Path(binary) if binary else find_binary()
@@ -276,7 +277,7 @@ def _platoon_score(result: ReplayResult, columns: list[str], binary: Path | None
     out = json.loads(p.stdout)
     if out["windows"] != [r.window.id for r in result.runs]:
         raise UsageError("`platoon score` scored other windows than the replay's")
-    return out["scores"]
+    return out
 
 
 def score(result: ReplayResult, split: str, binary: Path | None = None) -> dict:
@@ -284,7 +285,8 @@ def score(result: ReplayResult, split: str, binary: Path | None = None) -> dict:
     ``platoon score`` (``binary``: default :func:`platoon_bridge.server.find_binary`)."""
     runs = result.runs
     has_idm = bool(runs and runs[0].x_idm)
-    scores = _platoon_score(result, ["x_sumo_m"] + (["x_sumo_idm_m"] if has_idm else []), binary)
+    scored = _platoon_score(result, ["x_sumo_m"] + (["x_sumo_idm_m"] if has_idm else []), binary)
+    scores = scored["scores"]
     agg = scores["x_sumo_m"]
     out = {
         "model": result.model.get("name", "sumo-idm (server lost)"),
@@ -295,6 +297,8 @@ def score(result: ReplayResult, split: str, binary: Path | None = None) -> dict:
         "mmaae_m": agg["mmaae_m"],
         "unflagged": agg["unflagged"],
         "follower_mae_m": agg["follower_mae_m"],
+        # The window trajectories.svg shows (chosen as `platoon eval` chooses).
+        "plot_window": runs[scored["oscillation_window"] or 0].window.id if runs else None,
     }
     idm = scores.get("x_sumo_idm_m")
     if idm is not None:
@@ -326,7 +330,6 @@ def write_outputs(out_dir: Path, result: ReplayResult, m: dict) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     write_atomically(out_dir / "trajectories.csv", lambda f: _write_trajectories(f, result))
     from . import plots
-    pick = plots.oscillation_window([r.window for r in result.runs])
-    write_atomically(out_dir / "trajectories.svg",
-                     lambda f: f.write(plots.window_svg(result.runs[pick])))
+    pick = next((r for r in result.runs if r.window.id == m.get("plot_window")), result.runs[0])
+    write_atomically(out_dir / "trajectories.svg", lambda f: f.write(plots.window_svg(pick)))
     write_atomically(out_dir / "metrics.json", lambda f: f.write(json.dumps(m, indent=2) + "\n"))

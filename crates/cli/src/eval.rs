@@ -325,14 +325,16 @@ fn write_trajectories(
 ) -> Result<()> {
     writeln!(
         w,
-        "window,position_in_platoon,vehicle_id,t_s,x_recorded_m,x_generated_m,v_recorded_mps,v_generated_mps"
+        "window,position_in_platoon,vehicle_id,t_s,x_recorded_m,x_generated_m,v_recorded_mps,v_generated_mps,flags"
     )?;
     for (win, g) in windows.iter().zip(generated) {
+        // The artefact flags, so that `platoon score` can score the file as eval did.
+        let flags = win.flags.join(";");
         for i in 0..win.vehicles() {
             for k in 0..win.samples() {
                 writeln!(
                     w,
-                    "{},{},{},{:.1},{:.4},{:.4},{:.4},{:.4}",
+                    "{},{},{},{:.1},{:.4},{:.4},{:.4},{:.4},{}",
                     win.id,
                     i + 1,
                     win.vehicle_ids[i],
@@ -340,7 +342,8 @@ fn write_trajectories(
                     win.x[i][k].get(),
                     g.x[i][k].get(),
                     win.v[i][k].get(),
-                    g.v[i][k].get()
+                    g.v[i][k].get(),
+                    flags
                 )?;
             }
         }

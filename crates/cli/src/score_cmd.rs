@@ -2,6 +2,7 @@
 //! bridge, another simulator), so that the metrics are defined once (`platoon_core::metrics`).
 
 use anyhow::{Context, Result, bail};
+use platoon_core::score::{speed_range, widest_oscillation};
 use platoon_core::{Metrics, WindowErrors};
 use serde::Serialize;
 use std::collections::HashMap;
@@ -12,7 +13,8 @@ use std::path::PathBuf;
 pub struct ScoreArgs {
     /// CSV with one row per window, vehicle and sample, in sample order: columns `window`,
     /// `position_in_platoon` (1 = the leader), the recorded and the generated positions (m), and
-    /// optionally `flags` (a window whose flags are not empty is left out of `unflagged`). The
+    /// optionally `flags` (a window whose flags are not empty is left out of `unflagged`) and
+    /// `v_recorded_mps` (then the JSON names the window to plot, `oscillation_window`). The
     /// bridge's replay writes such a file (`trajectories.csv`), as does `platoon eval`.
     #[arg(long)]
     pub trajectories: PathBuf,
@@ -42,6 +44,10 @@ struct Scored {
 struct Output<'a> {
     /// Window ids in file order.
     windows: &'a [String],
+    /// The index of the window to plot (the leader's widest speed range, unflagged windows
+    /// first: `platoon_core::score::oscillation_window`); `null` without a `v_recorded_mps`
+    /// column.
+    oscillation_window: Option<usize>,
     /// Per generated column.
     scores: HashMap<&'a str, Scored>,
 }
@@ -49,6 +55,8 @@ struct Output<'a> {
 /// One window's columns: `[vehicle][sample]`.
 struct Window {
     recorded: Vec<Vec<f64>>,
+    /// The leader's recorded speeds (when the file has `v_recorded_mps`).
+    leader_speed: Vec<f64>,
     generated: Vec<Vec<Vec<f64>>>,
     flagged: bool,
 }
@@ -74,6 +82,7 @@ pub fn run(a: &ScoreArgs) -> Result<()> {
     );
     let cg: Vec<usize> = a.generated.iter().map(|g| col(g)).collect::<Result<_>>()?;
     let cf = h.iter().position(|c| c == "flags");
+    let cv = h.iter().position(|c| c == "v_recorded_mps");
     let mut ids: Vec<String> = Vec::new();
     let mut windows: Vec<Window> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
@@ -101,6 +110,7 @@ pub fn run(a: &ScoreArgs) -> Result<()> {
                 ids.push(id.to_string());
                 windows.push(Window {
                     recorded: Vec::new(),
+                    leader_speed: Vec::new(),
                     generated: vec![Vec::new(); cg.len()],
                     flagged: cf.is_some_and(|c| !rec[c].is_empty()),
                 });
@@ -129,6 +139,9 @@ pub fn run(a: &ScoreArgs) -> Result<()> {
             );
         }
         win.recorded[pos - 1].push(num(cr, &a.recorded)?);
+        if let (Some(c), 1) = (cv, pos) {
+            win.leader_speed.push(num(c, "v_recorded_mps")?);
+        }
         for (j, &c) in cg.iter().enumerate() {
             win.generated[j][pos - 1].push(num(c, &a.generated[j])?);
         }
@@ -169,8 +182,13 @@ pub fn run(a: &ScoreArgs) -> Result<()> {
             },
         );
     }
+    let ranges: Vec<(f64, bool)> = windows
+        .iter()
+        .map(|w| (speed_range(w.leader_speed.iter().copied()), w.flagged))
+        .collect();
     let out = Output {
         windows: &ids,
+        oscillation_window: cv.map(|_| widest_oscillation(&ranges)),
         scores,
     };
     println!("{}", serde_json::to_string(&out)?);

@@ -57,17 +57,32 @@ pub fn score(
 /// Fig. 9), among the windows without artefact flags when there are any: a position jump in the
 /// record would otherwise look like the largest oscillation. 0 for no windows.
 pub fn oscillation_window(windows: &[PlatoonWindow]) -> usize {
-    let range = |w: &PlatoonWindow| {
-        let (lo, hi) = w.v[0]
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
-                (lo.min(s.get()), hi.max(s.get()))
-            });
-        hi - lo
-    };
-    let any_clean = windows.iter().any(|w| w.flags.is_empty());
+    let ranges: Vec<(f64, bool)> = windows
+        .iter()
+        .map(|w| {
+            (
+                speed_range(w.v[0].iter().map(|s| s.get())),
+                !w.flags.is_empty(),
+            )
+        })
+        .collect();
+    widest_oscillation(&ranges)
+}
+
+/// Max − min of a series of speeds.
+pub fn speed_range(speeds: impl Iterator<Item = f64>) -> f64 {
+    let (lo, hi) = speeds.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+        (lo.min(s), hi.max(s))
+    });
+    hi - lo
+}
+
+/// [`oscillation_window`]'s rule on plain data: per window, its leader's speed range and whether
+/// it is flagged.
+pub fn widest_oscillation(windows: &[(f64, bool)]) -> usize {
+    let any_clean = windows.iter().any(|&(_, flagged)| !flagged);
     (0..windows.len())
-        .filter(|&k| !any_clean || windows[k].flags.is_empty())
-        .max_by(|&a, &b| range(&windows[a]).total_cmp(&range(&windows[b])))
+        .filter(|&k| !any_clean || !windows[k].1)
+        .max_by(|&a, &b| windows[a].0.total_cmp(&windows[b].0))
         .unwrap_or(0)
 }
