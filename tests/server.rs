@@ -39,8 +39,8 @@ fn shipped_dir() -> PathBuf {
     ))
 }
 
-fn shipped_model() -> platoon_lstm::LstmModel {
-    platoon_lstm::checkpoint::load_model(shipped_dir()).expect("the shipped model loads")
+fn shipped_model() -> platoon_model::LstmModel {
+    platoon_model::checkpoint::load_model(shipped_dir()).expect("the shipped model loads")
 }
 
 fn eval_windows() -> Vec<PlatoonWindow> {

@@ -16,7 +16,7 @@ BASELINE = SCEN / "baselines" / "i80-lane2.int-lstm.json"
 
 def worse_model(dst) -> None:
     """A copy of models/int-lstm with the output bias raised by 0.25 (≈ +0.4 m/s² on every
-    acceleration), re-hashed the way crates/lstm/src/checkpoint.rs does (SHA-256 of the weights
+    acceleration), re-hashed the way crates/model/src/checkpoint.rs does (SHA-256 of the weights
     bytes + canonical JSON of model.json without content_hash) so that the server loads it."""
     src = REPO / "models" / "int-lstm"
     shutil.copytree(src, dst)

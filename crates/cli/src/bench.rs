@@ -53,7 +53,7 @@ pub enum BenchCommand {
     Train {
         /// The variant trained.
         #[arg(long, default_value = "int-lstm")]
-        variant: platoon_model::Variant,
+        variant: platoon_train::Variant,
         /// Epochs timed per backend (the first includes warm-up; the table reports the mean of the rest
         /// when there are several).
         #[arg(long, default_value_t = 3)]
@@ -261,13 +261,13 @@ fn gen_bench(
 
 #[cfg(feature = "train")]
 fn train_bench(
-    variant: platoon_model::Variant,
+    variant: platoon_train::Variant,
     epochs: usize,
     split_name: &str,
     data: &DataDir,
     prep: &PrepArgs,
 ) -> Result<()> {
-    use platoon_model::{Backend, TrainConfig};
+    use platoon_train::{Backend, TrainConfig};
     let sp = split::load_split(&data.data_dir, split_name, &prep.split_options()?)?;
     ensure!(
         !sp.fit.is_empty(),
@@ -290,7 +290,7 @@ fn train_bench(
             backend,
             ..TrainConfig::new(variant)
         };
-        let trained = platoon_model::train(&cfg, &sp.fit, &[], &mut |_| {})?;
+        let trained = platoon_train::train(&cfg, &sp.fit, &[], &mut |_| {})?;
         let first = trained.log[0].seconds;
         let rest: Vec<f64> = trained.log[1..].iter().map(|e| e.seconds).collect();
         let later = if rest.is_empty() {

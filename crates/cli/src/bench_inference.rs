@@ -9,10 +9,10 @@
 //! sample each, so that a disturbance weighs on all of them.
 
 use anyhow::{Result, ensure};
-use platoon_lstm::bench::{
+use platoon_model::bench::{
     bench_model, cpu_features, fast_vs_reference, mul_add_peak, step_timings_on,
 };
-use platoon_lstm::model::PARALLEL_MIN_CHUNK;
+use platoon_model::model::PARALLEL_MIN_CHUNK;
 use std::time::Duration;
 
 /// Options of `platoon bench inference`.

@@ -6,7 +6,7 @@ use crate::{DataDir, PrepArgs};
 use anyhow::{Context, Result, ensure};
 use indicatif::{ProgressBar, ProgressStyle};
 use platoon_core::calibrate::{CalibrationConfig, IdmBounds, calibrate};
-use platoon_lstm::idm_file::{self, IdmFile};
+use platoon_model::idm_file::{self, IdmFile};
 use serde_json::json;
 use std::path::PathBuf;
 

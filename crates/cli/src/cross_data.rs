@@ -19,8 +19,8 @@ use anyhow::{Context, Result, ensure};
 use platoon_core::calibrate::{CalibrationConfig, calibrate};
 use platoon_core::{CarFollowingModel, Idm};
 use platoon_data::split;
-use platoon_lstm::idm_file::{self, IdmFile};
-use platoon_model::Variant;
+use platoon_model::idm_file::{self, IdmFile};
+use platoon_train::Variant;
 use serde::Serialize;
 
 /// The splits of the table, in order: the three leave-one-group-out splits, then the paper's.
@@ -121,7 +121,7 @@ pub fn run(a: &ExperimentArgs) -> Result<()> {
         };
         let (mut lm, mut lx) = (Vec::new(), Vec::new());
         for r in &runs {
-            let model = platoon_lstm::checkpoint::load_model(&r.dir)
+            let model = platoon_model::checkpoint::load_model(&r.dir)
                 .with_context(|| format!("loading {}", r.dir.display()))?;
             let (m, x) = score(&model)?;
             lm.push(m);

@@ -12,7 +12,7 @@ use crate::{DataDir, PrepArgs, plots};
 use anyhow::{Context, Result, bail};
 use platoon_core::{CarFollowingModel, Idm, Metrics, PlatoonTrajectory, WindowErrors};
 use platoon_data::split;
-use platoon_model::{ALL_SCHEDULES, ALL_VARIANTS, Backend, Schedule, Variant};
+use platoon_train::{ALL_SCHEDULES, ALL_VARIANTS, Backend, Schedule, Variant};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
@@ -206,7 +206,7 @@ fn experiment(
     for (label, v, s) in rows {
         let (mut ae, mut pm) = (Vec::new(), Vec::new());
         for r in runs.iter().filter(|r| r.variant == *v && r.schedule == *s) {
-            let model = platoon_lstm::checkpoint::load_model(&r.dir)
+            let model = platoon_model::checkpoint::load_model(&r.dir)
                 .with_context(|| format!("loading {}", r.dir.display()))?;
             let (m, u, e, g) = score(&model)?;
             ae.extend(Metrics::ae_sorted(&e));
@@ -371,7 +371,7 @@ pub(crate) fn mean_sd(v: &[f64]) -> String {
 
 /// Whether `dir` holds a checkpoint trained with this run's configuration.
 fn reusable(run: &Run, a: &ExperimentArgs) -> bool {
-    let Ok(ck) = platoon_lstm::checkpoint::load(&run.dir) else {
+    let Ok(ck) = platoon_model::checkpoint::load(&run.dir) else {
         return false;
     };
     let c = &ck.training["config"];

@@ -2,8 +2,8 @@
 //! and served to simulators over gRPC.
 //!
 //! The binary is thin: it parses flags, sets up logging and progress bars, chooses backends and
-//! runtimes, and calls the library crates (`platoon-core`, `platoon-data`, `platoon-lstm`,
-//! `platoon-model`, `platoon-server`).
+//! runtimes, and calls the library crates (`platoon-core`, `platoon-data`, `platoon-model`,
+//! `platoon-train`, `platoon-server`).
 
 mod bench;
 mod bench_inference;

@@ -5,7 +5,7 @@ use anyhow::{Context, Result, ensure};
 use platoon_core::OperatingDomain;
 use platoon_core::drive::{DOMAIN_QUANTILE, InputRange, window_inputs};
 use platoon_data::split;
-use platoon_lstm::checkpoint;
+use platoon_model::checkpoint;
 
 /// Checkpoint tools.
 #[derive(clap::Subcommand, Debug)]

@@ -27,9 +27,9 @@ enum Loaded {
     /// The paper's IDM (`idm`).
     PaperIdm,
     /// An IDM model file (`platoon calibrate`'s output).
-    Idm(Box<platoon_lstm::idm_file::IdmFile>),
+    Idm(Box<platoon_model::idm_file::IdmFile>),
     /// An LSTM checkpoint.
-    Lstm(Box<platoon_lstm::LstmModel>),
+    Lstm(Box<platoon_model::LstmModel>),
 }
 
 /// The one model registry: `idm` (the paper's Table III), the name of a shipped model
@@ -42,15 +42,15 @@ fn load_spec(spec: &str) -> Result<Loaded> {
     }
     let dir = resolve(spec)?;
     let what = || format!("loading model {}", dir.display());
-    match platoon_lstm::idm_file::kind(&dir)
+    match platoon_model::idm_file::kind(&dir)
         .with_context(what)?
         .as_str()
     {
         "lstm" => Ok(Loaded::Lstm(Box::new(
-            platoon_lstm::checkpoint::load_model(&dir).with_context(what)?,
+            platoon_model::checkpoint::load_model(&dir).with_context(what)?,
         ))),
-        platoon_lstm::idm_file::KIND_IDM => Ok(Loaded::Idm(Box::new(
-            platoon_lstm::idm_file::load(&dir).with_context(what)?,
+        platoon_model::idm_file::KIND_IDM => Ok(Loaded::Idm(Box::new(
+            platoon_model::idm_file::load(&dir).with_context(what)?,
         ))),
         other => bail!(
             "{}: unknown model kind `{other}` (known: lstm, idm)",

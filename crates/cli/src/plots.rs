@@ -82,7 +82,7 @@ pub fn cdf(path: &Path, title: &str, x_label: &str, series: &[(String, Vec<f64>)
 pub fn training_curve(
     path: &Path,
     title: &str,
-    log: &[platoon_model::EpochLog],
+    log: &[platoon_train::EpochLog],
     best_epoch: usize,
 ) -> Result<()> {
     let root = SVGBackend::new(path, (900, 640)).into_drawing_area();

@@ -4,8 +4,8 @@ use crate::{DataDir, PrepArgs, plots, progress};
 use anyhow::{Context, Result, ensure};
 use platoon_core::OperatingDomain;
 use platoon_data::split;
-use platoon_lstm::checkpoint::{self, Checkpoint};
-use platoon_model::{Backend, EpochLog, Schedule, TrainConfig, Variant};
+use platoon_model::checkpoint::{self, Checkpoint};
+use platoon_train::{Backend, EpochLog, Schedule, TrainConfig, Variant};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -89,7 +89,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         epochs = cfg.epochs, seed = cfg.seed, backend = cfg.backend.name(), "training"
     );
     let pb = progress::epochs(cfg.epochs as u64, cfg.variant.name());
-    let trained = platoon_model::train(&cfg, &fit, &val, &mut |e: &EpochLog| {
+    let trained = platoon_train::train(&cfg, &fit, &val, &mut |e: &EpochLog| {
         pb.set_message(format!(
             "ε {:.2} loss {:.3} m² val MAE {:.2} m",
             e.epsilon, e.train_loss, e.val_mae_m

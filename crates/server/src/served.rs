@@ -2,7 +2,7 @@
 
 use crate::pb;
 use platoon_core::{CarFollowingModel, Idm, OperatingDomain, Seconds};
-use platoon_lstm::LstmModel;
+use platoon_model::LstmModel;
 use std::sync::Arc;
 
 pub use platoon_core::{DEFAULT_LEADER_LENGTH, FREE_ROAD_SPACING};

@@ -582,11 +582,11 @@ mod tests {
     }
 
     fn session(max_vehicles: usize) -> Session {
-        let model = platoon_lstm::LstmModel::new(
+        let model = platoon_model::LstmModel::new(
             "test",
             Seconds(0.5),
-            platoon_lstm::Normalizer::IDENTITY,
-            platoon_lstm::LstmWeights::random(&[8], 3),
+            platoon_model::Normalizer::IDENTITY,
+            platoon_model::LstmWeights::random(&[8], 3),
         )
         .expect("valid model");
         Session::new(

@@ -1,8 +1,8 @@
 //! Checkpoints: round trip, determinism, and one precise error per way a checkpoint can be bad.
 
 use platoon_core::{CarFollowingModel, MetresPerSecondSquared, Seconds};
-use platoon_lstm::bench::bench_inputs;
-use platoon_lstm::{
+use platoon_model::bench::bench_inputs;
+use platoon_model::{
     Checkpoint, CheckpointError, LstmModel, LstmWeights, META_FILE, ModelError, Normalizer,
     PAPER_HIDDEN, WEIGHTS_FILE, load, load_for_dt, load_model, save,
 };

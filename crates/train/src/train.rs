@@ -26,7 +26,7 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::Device;
 use platoon_core::rng::SplitMix64;
 use platoon_core::{Metrics, PlatoonWindow, Seconds};
-use platoon_lstm::{LstmModel, LstmWeights, Normalizer};
+use platoon_model::{LstmModel, LstmWeights, Normalizer};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 

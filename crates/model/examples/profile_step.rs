@@ -1,5 +1,5 @@
 //! Runs only the fast step, N vehicles for a number of steps, for profiling:
-//! `cargo run --release -p platoon-lstm --example profile_step -- [N] [steps]`.
+//! `cargo run --release -p platoon-model --example profile_step -- [N] [steps]`.
 
 use platoon_core::{CarFollowingModel, MetresPerSecondSquared};
 use std::time::Instant;
@@ -8,8 +8,8 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().map_or(1000, |s| s.parse().expect("N"));
     let steps: usize = args.next().map_or(5000, |s| s.parse().expect("steps"));
-    let model = platoon_lstm::bench::bench_model();
-    let inputs = platoon_lstm::bench::bench_inputs(n, 1);
+    let model = platoon_model::bench::bench_model();
+    let inputs = platoon_model::bench::bench_inputs(n, 1);
     let mut state = vec![0.0f32; n * model.state_len()];
     let mut accel = vec![MetresPerSecondSquared::ZERO; n];
     let mut best = f64::MAX;

@@ -305,7 +305,7 @@ impl LstmModel {
         std::thread::scope(|scope| {
             for _ in 1..items.len() {
                 let started = std::thread::Builder::new()
-                    .name("platoon-lstm".into())
+                    .name("platoon-model".into())
                     .spawn_scoped(scope, work);
                 if started.is_err() {
                     break;

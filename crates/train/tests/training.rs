@@ -10,9 +10,9 @@ use platoon_core::{
     MetresPerSecondSquared, PlatoonWindow, Seconds, generate,
 };
 use platoon_data::split::{SplitOptions, load_split};
-use platoon_lstm::LstmModel;
-use platoon_model::rollout::{RolloutBatch, bernoulli_mask, rollout};
-use platoon_model::{Backend, LstmNet, TrainConfig, Variant, normalizer, train};
+use platoon_model::LstmModel;
+use platoon_train::rollout::{RolloutBatch, bernoulli_mask, rollout};
+use platoon_train::{Backend, LstmNet, TrainConfig, Variant, normalizer, train};
 use std::path::PathBuf;
 
 fn data_dir() -> PathBuf {
@@ -56,7 +56,7 @@ fn ones_or_zeros(ws: &[PlatoonWindow], v: f32) -> Tensor<3> {
 
 fn positions(t: Tensor<3>) -> (Vec<f32>, [usize; 3]) {
     let dims = t.dims();
-    (platoon_model::net::values(t), dims)
+    (platoon_train::net::values(t), dims)
 }
 
 /// ε = 1: every step starts from the record, so x̂(t+1) = x(t) + max(0, v(t) + a·dt)·dt with a
@@ -146,7 +146,7 @@ fn epsilon_zero_is_closed_loop_generation() {
     );
 }
 
-/// The server's hot path (the batched inference step of `platoon_lstm`) equals the burn step,
+/// The server's hot path (the batched inference step of `platoon_model`) equals the burn step,
 /// acceleration by acceleration, to 1e-5 m/s², over several steps with carried state.
 #[test]
 fn batched_inference_step_equals_training_forward() {
@@ -186,7 +186,7 @@ fn batched_inference_step_equals_training_forward() {
             state,
         );
         state = next;
-        let burn_a: Vec<f32> = platoon_model::net::values(out);
+        let burn_a: Vec<f32> = platoon_train::net::values(out);
         model.step(&inputs, &mut fast_state, &mut acc);
         for (b, f) in burn_a.iter().zip(&acc) {
             let a = f64::from(norm.accel_mean + norm.accel_std * b);
@@ -240,7 +240,7 @@ fn smoke_training_loss_falls() {
     // Free-running (ε = 0): the loss is the closed-loop position error, large at first.
     let cfg = TrainConfig {
         epochs: 6,
-        schedule: platoon_model::Schedule::AlwaysGenerated,
+        schedule: platoon_train::Schedule::AlwaysGenerated,
         ..small_config(1, Backend::Flex)
     };
     let t = train(&cfg, &ws[..32], &ws[32..], &mut |_| {}).unwrap();
@@ -266,15 +266,15 @@ fn checkpoint_round_trip_is_bit_identical() {
     )
     .unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let ck = platoon_lstm::Checkpoint::new(
+    let ck = platoon_model::Checkpoint::new(
         "int-lstm",
         Seconds(0.5),
         t.norm,
         t.weights.clone(),
         serde_json::json!({"test": true}),
     );
-    platoon_lstm::checkpoint::save(dir.path(), &ck).unwrap();
-    let loaded = platoon_lstm::checkpoint::load(dir.path()).unwrap();
+    platoon_model::checkpoint::save(dir.path(), &ck).unwrap();
+    let loaded = platoon_model::checkpoint::load(dir.path()).unwrap();
     assert_eq!(loaded.weights, t.weights);
     assert_eq!(loaded.normalizer, t.norm);
     let m1 = LstmModel::new("a", Seconds(0.5), t.norm, t.weights.clone()).unwrap();
@@ -312,7 +312,7 @@ fn checkpoint_round_trip_is_bit_identical() {
 fn bernoulli_mask_follows_epsilon() {
     let mut rng = platoon_core::rng::SplitMix64::new(9);
     let m = bernoulli_mask([50, 4, 40], 0.3, &mut rng, &Backend::Flex.device());
-    let v = platoon_model::net::values(m);
+    let v = platoon_train::net::values(m);
     let frac = v.iter().sum::<f32>() / v.len() as f32;
     assert!(
         (frac - 0.3).abs() < 0.03,

@@ -18,7 +18,7 @@
 use crate::net::LstmNet;
 use burn::tensor::{Device, Tensor, TensorData};
 use platoon_core::PlatoonWindow;
-use platoon_lstm::Normalizer;
+use platoon_model::Normalizer;
 
 /// Recorded windows as tensors.
 #[derive(Clone, Debug)]

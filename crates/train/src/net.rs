@@ -1,6 +1,6 @@
 //! The LSTM car-following network as a burn module.
 //!
-//! The same definition as `platoon_lstm` (which is what inference and checkpoints use): a stack
+//! The same definition as `platoon_model` (which is what inference and checkpoints use): a stack
 //! of fused LSTM cells and a linear head.
 //!
 //! ```text
@@ -10,13 +10,13 @@
 //! head: a_norm = h'_L · w [H_L, 1] + b [1]   (the acceleration, normalised)
 //! ```
 //!
-//! burn stores linear maps as `[in, out]` (x · W); `platoon_lstm::LayerWeights` stores the
+//! burn stores linear maps as `[in, out]` (x · W); `platoon_model::LayerWeights` stores the
 //! transposes, `[4H, D]` row-major, so the conversions below transpose.
 
 use burn::module::{Initializer, Module, Param};
 use burn::tensor::activation::{sigmoid, tanh};
 use burn::tensor::{Device, Tensor, TensorData};
-use platoon_lstm::{LayerWeights, LstmWeights};
+use platoon_model::{LayerWeights, LstmWeights};
 
 /// One fused LSTM cell.
 #[derive(Module, Debug)]
@@ -120,7 +120,7 @@ impl LstmNet {
         self.cells.iter().map(|c| c.hidden).collect()
     }
 
-    /// Exports the weights in the framework-free layout of `platoon_lstm`.
+    /// Exports the weights in the framework-free layout of `platoon_model`.
     pub fn to_weights(&self) -> LstmWeights {
         let mut d = crate::INPUTS;
         let layers = self

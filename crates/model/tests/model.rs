@@ -4,7 +4,7 @@ use platoon_core::{
     CarFollowingModel, FollowerInput, GenerateError, GenerationOptions, Metres, MetresPerSecond,
     MetresPerSecondSquared, PlatoonWindow, Seconds, WindowId, generate,
 };
-use platoon_lstm::{
+use platoon_model::{
     Kernel, LayerWeights, LstmModel, LstmWeights, ModelError, Normalizer, PARALLEL_MIN_CHUNK,
     SplitMix64,
 };
@@ -223,7 +223,7 @@ fn kernels_agree() {
     let n = 29;
     let raw: Vec<[f32; 3]> = random_inputs(&mut rng, n)
         .iter()
-        .map(platoon_lstm::model::raw_inputs)
+        .map(platoon_model::model::raw_inputs)
         .collect();
     let (mut s1, mut s2) = (vec![0.0f32; n * 50], vec![0.0f32; n * 50]);
     let (mut a1, mut a2) = (vec![0.0f32; n], vec![0.0f32; n]);
@@ -276,7 +276,7 @@ fn split_step_is_bit_identical() {
         // The raw entry point.
         let raw: Vec<[f32; 3]> = steps[0]
             .iter()
-            .map(platoon_lstm::model::raw_inputs)
+            .map(platoon_model::model::raw_inputs)
             .collect();
         let (mut s1, mut s3) = (vec![0.0f32; n * s], vec![0.0f32; n * s]);
         let (mut a1, mut a3) = (vec![0.0f32; n], vec![0.0f32; n]);

@@ -1,14 +1,14 @@
-//! Prints the inference timings of [`platoon_lstm::bench`]: `cargo run --release -p platoon-lstm --example step_bench`.
+//! Prints the inference timings of [`platoon_model::bench`]: `cargo run --release -p platoon-model --example step_bench`.
 
 use std::time::Duration;
 
 fn main() {
-    let peak = platoon_lstm::bench::mul_add_peak(Duration::from_millis(300));
+    let peak = platoon_model::bench::mul_add_peak(Duration::from_millis(300));
     println!(
         "mul+add peak {:.1} GFLOP/s ({})",
         peak.gflops, peak.target_features
     );
-    for r in platoon_lstm::bench::step_timings(&[1, 100, 1000, 10000], Duration::from_millis(1000))
+    for r in platoon_model::bench::step_timings(&[1, 100, 1000, 10000], Duration::from_millis(1000))
     {
         println!(
             "N={:>6}: fast {:>9.2} µs (best {:>9.2}, {:>5.1} GFLOP/s, {:>4.0} % of peak)  reference {:>9.2} µs  ×{:.1}",
@@ -23,6 +23,6 @@ fn main() {
     }
     println!(
         "max |fast − reference| = {:e}",
-        platoon_lstm::bench::fast_vs_reference(1000, 20)
+        platoon_model::bench::fast_vs_reference(1000, 20)
     );
 }
