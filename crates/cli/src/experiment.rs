@@ -374,16 +374,16 @@ fn reusable(run: &Run, a: &ExperimentArgs) -> bool {
     let Ok(ck) = platoon_model::checkpoint::load(&run.dir) else {
         return false;
     };
-    let c = &ck.training["config"];
-    c["variant"] == run.variant.name()
-        && c["schedule"] == run.schedule.name()
-        && c["seed"] == run.seed
-        && c["epochs"] == a.epochs
-        && c["backend"] == a.backend.name()
-        && ck.training["split"] == a.split.as_str()
-        && ck.training["fit_windows"]
-            .as_u64()
-            .is_some_and(|n| a.max_windows.is_none_or(|m| n as usize <= m))
+    let Some(r) = ck.training_record::<platoon_train::TrainConfig>() else {
+        return false;
+    };
+    r.config.variant == run.variant
+        && r.config.schedule == run.schedule
+        && r.config.seed == run.seed
+        && r.config.epochs == a.epochs
+        && r.config.backend == a.backend
+        && r.split == a.split
+        && a.max_windows.is_none_or(|m| r.fit_windows <= m)
 }
 
 pub(crate) fn train_all(a: &ExperimentArgs, runs: &[Run]) -> Result<()> {

@@ -4,9 +4,10 @@ use crate::{DataDir, PrepArgs, plots, progress};
 use anyhow::{Context, Result, ensure};
 use platoon_core::OperatingDomain;
 use platoon_data::split;
-use platoon_model::checkpoint::{self, Checkpoint};
+use platoon_model::checkpoint::{
+    self, BestValidation, Checkpoint, DataFileRecord, PrepareRecord, TrainingRecord,
+};
 use platoon_train::{Backend, EpochLog, Schedule, TrainConfig, Variant};
-use serde_json::json;
 use std::path::PathBuf;
 
 /// Flags of `platoon train`.
@@ -106,23 +107,41 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     pb.finish_and_clear();
 
     let best = &trained.log[trained.best_epoch - 1];
-    let data_files: Vec<serde_json::Value> = split::tidy_files(&a.data.data_dir)?
+    let data_files: Vec<DataFileRecord> = split::tidy_files(&a.data.data_dir)?
         .iter()
-        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("ngsim_i80")))
-        .map(|p| json!({"file": p.file_name().and_then(|n| n.to_str()), "bytes": std::fs::metadata(p).map(|m| m.len()).ok()}))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("ngsim_i80"))
+        })
+        .map(|p| DataFileRecord {
+            file: p.file_name().and_then(|n| n.to_str()).map(str::to_string),
+            bytes: std::fs::metadata(p).map(|m| m.len()).ok(),
+        })
         .collect();
-    let training = json!({
-        "config": cfg,
-        "split": a.split,
-        "prepare": {"dt_s": a.prep.dt, "window_s": a.prep.window, "train_stride_s": a.prep.train_stride, "smooth_s": a.prep.smooth},
-        "fit_windows": fit.len(),
-        "validation_windows": val.len(),
-        "data_files": data_files,
-        "best_epoch": trained.best_epoch,
-        "best_validation": {"mae_m": best.val_mae_m, "mmaae_m": best.val_mmaae_m, "train_loss": best.train_loss},
-        "seconds_per_epoch": trained.log.iter().map(|e| e.seconds).sum::<f64>() / trained.log.len() as f64,
-        "command": std::env::args().collect::<Vec<_>>().join(" "),
-    });
+    let record = TrainingRecord {
+        config: cfg.clone(),
+        split: a.split.clone(),
+        prepare: PrepareRecord {
+            dt_s: a.prep.dt,
+            window_s: a.prep.window,
+            train_stride_s: a.prep.train_stride,
+            smooth_s: a.prep.smooth,
+        },
+        fit_windows: fit.len(),
+        validation_windows: val.len(),
+        data_files,
+        best_epoch: trained.best_epoch,
+        best_validation: BestValidation {
+            mae_m: best.val_mae_m,
+            mmaae_m: best.val_mmaae_m,
+            train_loss: best.train_loss,
+        },
+        seconds_per_epoch: trained.log.iter().map(|e| e.seconds).sum::<f64>()
+            / trained.log.len() as f64,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let training = serde_json::to_value(&record).context("recording the training run")?;
     let mut ck = Checkpoint::new(
         cfg.variant.name(),
         platoon_core::Seconds(a.prep.dt),

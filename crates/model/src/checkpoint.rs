@@ -93,7 +93,73 @@ pub struct Checkpoint {
     pub content_hash: Option<String>,
 }
 
+/// What `platoon train` records in a checkpoint (`model.json`'s `training`): typed, so that
+/// the experiments resume by comparing fields, not strings. `C` is the trainer's configuration
+/// (`platoon_train::TrainConfig`; this crate does not depend on the trainer, so it is generic).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrainingRecord<C> {
+    /// Everything that determined the run (variant, schedule, epochs, seed, backend, …).
+    pub config: C,
+    /// The split whose training windows were used.
+    pub split: String,
+    /// How spans became windows.
+    pub prepare: PrepareRecord,
+    /// Windows the parameters were fitted on.
+    pub fit_windows: usize,
+    /// Windows the epoch was chosen on.
+    pub validation_windows: usize,
+    /// The data files read, with their sizes.
+    pub data_files: Vec<DataFileRecord>,
+    /// The chosen epoch (1-based).
+    pub best_epoch: usize,
+    /// Its validation metrics.
+    pub best_validation: BestValidation,
+    /// Mean wall time of an epoch.
+    pub seconds_per_epoch: f64,
+    /// The command line that trained it.
+    pub command: String,
+}
+
+/// The window preparation of a training run.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PrepareRecord {
+    /// Decision interval, s.
+    pub dt_s: f64,
+    /// Window length, s.
+    pub window_s: f64,
+    /// Stride between training windows, s.
+    pub train_stride_s: f64,
+    /// Moving-average width, s, if positions were smoothed.
+    pub smooth_s: Option<f64>,
+}
+
+/// One data file a run read.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DataFileRecord {
+    /// Its file name.
+    pub file: Option<String>,
+    /// Its size in bytes.
+    pub bytes: Option<u64>,
+}
+
+/// The validation metrics of the chosen epoch.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BestValidation {
+    /// Closed-loop MAE on the validation windows, m.
+    pub mae_m: f64,
+    /// Closed-loop MMaAE on the validation windows, m.
+    pub mmaae_m: f64,
+    /// The training loss of that epoch.
+    pub train_loss: f64,
+}
+
 impl Checkpoint {
+    /// The training record as `platoon train` writes it, with the trainer's configuration
+    /// type `C`; `None` when the checkpoint has none or another shape (an older trainer).
+    pub fn training_record<C: serde::de::DeserializeOwned>(&self) -> Option<TrainingRecord<C>> {
+        serde_json::from_value(self.training.clone()).ok()
+    }
+
     /// A checkpoint to be saved (no content hash yet).
     pub fn new(
         name: impl Into<String>,

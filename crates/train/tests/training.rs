@@ -319,3 +319,20 @@ fn bernoulli_mask_follows_epsilon() {
         "fraction of actual states {frac}"
     );
 }
+
+/// The shipped checkpoint's training record reads as the typed `TrainingRecord<TrainConfig>`
+/// and writes back to the very JSON it came from (no field lost or renamed).
+#[test]
+fn shipped_training_record_is_typed_without_loss() {
+    let dir = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/int-lstm"
+    ));
+    let ck = platoon_model::checkpoint::load(&dir).expect("the shipped checkpoint loads");
+    let r = ck
+        .training_record::<TrainConfig>()
+        .expect("its record has the trainer's shape");
+    assert_eq!(r.config.variant, Variant::IntLstm);
+    assert_eq!(r.split, "i80-lane2");
+    assert_eq!(serde_json::to_value(&r).unwrap(), ck.training);
+}
