@@ -1,6 +1,6 @@
 //! `platoon data …`: inspect the data folder, convert raw NGSIM.
 
-use crate::{DataDir, PrepArgs, progress};
+use crate::{DataDir, PrepArgs, WindowSource, progress};
 use anyhow::{Context, Result, ensure};
 use platoon_core::Seconds;
 use platoon_data::extract::{ExtractOptions, extract_spans};
@@ -40,16 +40,8 @@ pub enum DataCommand {
 /// Flags of `platoon data windows`.
 #[derive(clap::Args, Debug)]
 pub struct WindowsArgs {
-    /// The named split whose evaluation windows are written.
-    #[arg(long, default_value = "i80-lane2", conflicts_with = "data_path")]
-    pub split: String,
-    /// Your own data instead of a split (a tidy file or a folder of them), as `platoon eval --data`.
-    #[arg(long = "data", id = "data_path", value_name = "PATH")]
-    pub data_path: Option<PathBuf>,
     #[command(flatten)]
-    pub data: DataDir,
-    #[command(flatten)]
-    pub prep: PrepArgs,
+    pub source: WindowSource,
     /// CSV file to write (whole or not at all); default: standard output.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -88,12 +80,7 @@ pub fn run(c: DataCommand) -> Result<()> {
 }
 
 fn windows(a: &WindowsArgs) -> Result<()> {
-    let opts = a.prep.split_options()?;
-    let split = match &a.data_path {
-        Some(path) => split::load_path(path, &opts)
-            .with_context(|| format!("loading platoons from {}", path.display()))?,
-        None => a.data.load_split(&a.split, &opts)?,
-    };
+    let split = a.source.load()?;
     let write = |w: &mut dyn std::io::Write| write_windows(w, &split.eval);
     match &a.out {
         Some(path) => crate::eval::write_atomically(path, write),

@@ -2,10 +2,10 @@
 //! paper's metrics.
 
 use crate::models::{self, DEFAULT_VEHICLE_LENGTH};
-use crate::{DataDir, PrepArgs, plots, progress};
+use crate::{WindowSource, plots};
 use anyhow::{Context, Result, bail};
 use platoon_core::{Metrics, PlatoonTrajectory, PlatoonWindow, WindowErrors};
-use platoon_data::split::{self, SourceCounts};
+use platoon_data::split::SourceCounts;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -26,20 +26,8 @@ pub struct EvalArgs {
     /// checkpoint folder written by `platoon train`.
     #[arg(long, default_value = models::SHIPPED_MODEL)]
     pub model: String,
-    /// The named split whose evaluation windows are generated (`platoon data summary` lists
-    /// every split with its description and counts).
-    #[arg(long, default_value = "i80-lane2", conflicts_with = "data_path")]
-    pub split: String,
-    /// Score your own data instead of a split: a tidy platoon file (.csv or .csv.gz, the columns
-    /// of `platoon data summary`'s format) or a folder of them. Every span becomes 20 s windows
-    /// (non-overlapping); any native rate is resampled to --dt (positions at t0 + k·dt,
-    /// interpolated linearly where dt is not a whole number of samples).
-    #[arg(long = "data", id = "data_path", value_name = "PATH")]
-    pub data_path: Option<PathBuf>,
     #[command(flatten)]
-    pub data: DataDir,
-    #[command(flatten)]
-    pub prep: PrepArgs,
+    pub source: WindowSource,
     /// Output folder for metrics.json, trajectories.csv and the plots (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -101,28 +89,13 @@ struct PaperRow {
 /// Runs `platoon eval`.
 pub fn run(a: EvalArgs) -> Result<()> {
     let model = models::load(&a.model)?;
-    let opts = a.prep.split_options()?;
-    let split = match &a.data_path {
-        Some(path) => {
-            let spin = progress::spinner(&format!("loading {}", path.display()));
-            let sp = split::load_path(path, &opts)
-                .with_context(|| format!("loading platoons from {}", path.display()))?;
-            spin.finish_and_clear();
-            sp
-        }
-        None => {
-            let spin = progress::spinner(&format!("loading split {}", a.split));
-            let sp = a.data.load_split(&a.split, &opts)?;
-            spin.finish_and_clear();
-            sp
-        }
-    };
+    let split = a.source.load()?;
     let windows = &split.eval;
     if windows.is_empty() {
         bail!(
             "`{}` has no evaluation windows (every span is shorter than the {} s window plus dt)",
             split.name,
-            a.prep.window
+            a.source.prep.window
         );
     }
     print_counts(&split.counts);
@@ -194,7 +167,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         mmaae_m: metrics.mmaae_m,
         dt_s: windows[0].dt.get(),
         window_s: windows[0].duration().get(),
-        smoothing_s: a.prep.smooth,
+        smoothing_s: a.source.prep.smooth,
         vehicles_per_window: windows[0].vehicles(),
         unflagged: Headline {
             windows: um.windows,

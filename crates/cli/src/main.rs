@@ -137,6 +137,48 @@ impl DataDir {
     }
 }
 
+/// Which evaluation windows a command reads: a named split's, or a user's own tidy data
+/// (`platoon eval`, `platoon data windows`).
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct WindowSource {
+    /// The named split whose evaluation windows are used (`platoon data summary` lists every
+    /// split with its description and counts).
+    #[arg(long, default_value = "i80-lane2", conflicts_with = "data_path")]
+    pub(crate) split: String,
+    /// Your own data instead of a split: a tidy platoon file (.csv or .csv.gz, the columns of
+    /// `platoon data summary`'s format) or a folder of them. Every span becomes 20 s windows
+    /// (non-overlapping); any native rate is resampled to --dt (positions at t0 + k·dt,
+    /// interpolated linearly where dt is not a whole number of samples).
+    #[arg(long = "data", id = "data_path", value_name = "PATH")]
+    pub(crate) data_path: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) data: DataDir,
+    #[command(flatten)]
+    pub(crate) prep: PrepArgs,
+}
+
+impl WindowSource {
+    /// Loads the split (or the user's data), with a spinner; the error names the source.
+    pub(crate) fn load(&self) -> anyhow::Result<platoon_data::split::Split> {
+        use anyhow::Context;
+        let opts = self.prep.split_options()?;
+        let (what, sp) = match &self.data_path {
+            Some(path) => {
+                let spin = progress::spinner(&format!("loading {}", path.display()));
+                let sp = platoon_data::split::load_path(path, &opts)
+                    .with_context(|| format!("loading platoons from {}", path.display()));
+                (spin, sp)
+            }
+            None => {
+                let spin = progress::spinner(&format!("loading split {}", self.split));
+                (spin, self.data.load_split(&self.split, &opts))
+            }
+        };
+        what.finish_and_clear();
+        sp
+    }
+}
+
 /// How recorded spans become windows (shared by every command that reads a split).
 #[derive(clap::Args, Debug, Clone)]
 pub struct PrepArgs {

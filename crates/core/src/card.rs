@@ -45,18 +45,22 @@ pub struct InputDefinition {
     pub definition: &'static str,
 }
 
+const SPEED: InputDefinition = InputDefinition {
+    name: "speed",
+    unit: "m/s",
+    definition: "speed_mps",
+};
+
+const DELTA_V: InputDefinition = InputDefinition {
+    name: "delta_v",
+    unit: "m/s",
+    definition: "leader_speed_mps - speed_mps",
+};
+
 /// What a learned model reads (front-to-front spacing).
 pub const LSTM_INPUTS: &[InputDefinition] = &[
-    InputDefinition {
-        name: "speed",
-        unit: "m/s",
-        definition: "speed_mps",
-    },
-    InputDefinition {
-        name: "delta_v",
-        unit: "m/s",
-        definition: "leader_speed_mps - speed_mps",
-    },
+    SPEED,
+    DELTA_V,
     InputDefinition {
         name: "spacing",
         unit: "m",
@@ -66,16 +70,8 @@ pub const LSTM_INPUTS: &[InputDefinition] = &[
 
 /// What IDM reads (the bumper gap).
 pub const IDM_INPUTS: &[InputDefinition] = &[
-    InputDefinition {
-        name: "speed",
-        unit: "m/s",
-        definition: "speed_mps",
-    },
-    InputDefinition {
-        name: "delta_v",
-        unit: "m/s",
-        definition: "leader_speed_mps - speed_mps",
-    },
+    SPEED,
+    DELTA_V,
     InputDefinition {
         name: "gap",
         unit: "m",
