@@ -1,8 +1,8 @@
 //! `platoon calibrate`: IDM's parameters fitted to a split's training windows (the calibrated
 //! baseline of the car-following literature), written as a model folder like any other.
 
+use crate::TrainingSplit;
 use crate::models::DEFAULT_VEHICLE_LENGTH;
-use crate::{DataDir, PrepArgs};
 use anyhow::{Context, Result, ensure};
 use indicatif::{ProgressBar, ProgressStyle};
 use platoon_core::calibrate::{CalibrationConfig, IdmBounds, calibrate};
@@ -13,14 +13,8 @@ use std::path::PathBuf;
 /// Flags of `platoon calibrate`.
 #[derive(clap::Args, Debug)]
 pub struct CalibrateArgs {
-    /// The split whose fit windows the parameters are fitted on (its validation windows choose
-    /// among the restarts; its evaluation windows are never used).
-    #[arg(long, default_value = "i80-lane2")]
-    pub split: String,
     #[command(flatten)]
-    pub data: DataDir,
-    #[command(flatten)]
-    pub prep: PrepArgs,
+    pub training: TrainingSplit,
     /// Nelder–Mead restarts (the first starts at the paper's parameters, the others at seeded
     /// random points of the bounds).
     #[arg(long, default_value_t = 4)]
@@ -42,9 +36,13 @@ pub struct CalibrateArgs {
 /// Runs `platoon calibrate`.
 pub fn run(a: &CalibrateArgs) -> Result<()> {
     ensure!(a.restarts >= 1, "--restarts must be at least 1");
-    let opts = a.prep.split_options()?;
-    let sp = a.data.load_split(&a.split, &opts)?;
-    ensure!(!sp.fit.is_empty(), "split `{}` has no fit windows", a.split);
+    let opts = a.training.prep.split_options()?;
+    let sp = a.training.data.load_split(&a.training.split, &opts)?;
+    ensure!(
+        !sp.fit.is_empty(),
+        "split `{}` has no fit windows",
+        a.training.split
+    );
     let cfg = CalibrationConfig {
         bounds: IdmBounds::LITERATURE,
         restarts: a.restarts,
@@ -54,7 +52,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     println!(
         "calibrating IDM on {} fit windows of {} (validation: {}), {} restarts × ≤ {} Nelder–Mead iterations",
         sp.fit.len(),
-        a.split,
+        a.training.split,
         sp.validation.len(),
         cfg.restarts,
         cfg.iterations
@@ -112,8 +110,8 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     }
     let training = json!({
         "method": "Nelder–Mead on the closed-loop position MAE of the fit windows, bounded, seeded restarts; the restart with the lowest validation MAE is kept (platoon_core::calibrate)",
-        "split": a.split,
-        "prepare": {"dt_s": a.prep.dt, "window_s": a.prep.window, "train_stride_s": a.prep.train_stride, "smooth_s": a.prep.smooth},
+        "split": a.training.split,
+        "prepare": {"dt_s": a.training.prep.dt, "window_s": a.training.prep.window, "train_stride_s": a.training.prep.train_stride, "smooth_s": a.training.prep.smooth},
         "fit_windows": sp.fit.len(),
         "validation_windows": sp.validation.len(),
         "config": cfg,

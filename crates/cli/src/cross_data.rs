@@ -52,13 +52,16 @@ pub fn run(a: &ExperimentArgs) -> Result<()> {
         a.seeds >= 1 && a.jobs >= 1 && a.epochs >= 1,
         "--seeds, --jobs and --epochs must be at least 1"
     );
-    let opts = a.prep.split_options()?;
+    let opts = a.training.prep.split_options()?;
     let mut rows = Vec::new();
     for &name in CROSS_SPLITS {
         let spec = split::spec(name)?;
         let out = a.out.join(name);
         let sa = ExperimentArgs {
-            split: name.to_string(),
+            training: crate::TrainingSplit {
+                split: name.to_string(),
+                ..a.training.clone()
+            },
             out: out.clone(),
             ..a.clone()
         };
@@ -83,7 +86,7 @@ pub fn run(a: &ExperimentArgs) -> Result<()> {
         println!("== {name}: {}", spec.description);
         train_all(&sa, &runs)?;
 
-        let sp = split::load_split(&a.data.data_dir, name, &opts)?;
+        let sp = split::load_split(&a.training.data.data_dir, name, &opts)?;
         ensure!(
             !sp.eval.is_empty(),
             "split {name} has no evaluation windows"

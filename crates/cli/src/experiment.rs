@@ -8,7 +8,7 @@
 //! are written.
 
 use crate::eval::{PAPER_TABLE_IV, write_atomically};
-use crate::{DataDir, PrepArgs, plots};
+use crate::{TrainingSplit, plots};
 use anyhow::{Context, Result, bail};
 use platoon_core::{CarFollowingModel, Idm, Metrics, PlatoonTrajectory, WindowErrors};
 use platoon_data::split;
@@ -60,13 +60,8 @@ pub struct ExperimentArgs {
     /// Use only the first N fit windows per run (smoke tests).
     #[arg(long)]
     pub max_windows: Option<usize>,
-    /// The split.
-    #[arg(long, default_value = "i80-lane2")]
-    pub split: String,
     #[command(flatten)]
-    pub data: DataDir,
-    #[command(flatten)]
-    pub prep: PrepArgs,
+    pub training: TrainingSplit,
     /// Output folder (models/, the table, JSON, plots).
     #[arg(long)]
     pub out: PathBuf,
@@ -167,8 +162,8 @@ fn experiment(
         .collect();
     train_all(a, &runs)?;
 
-    let opts = a.prep.split_options()?;
-    let sp = split::load_split(&a.data.data_dir, &a.split, &opts)?;
+    let opts = a.training.prep.split_options()?;
+    let sp = split::load_split(&a.training.data.data_dir, &a.training.split, &opts)?;
     let windows = &sp.eval;
     anyhow::ensure!(!windows.is_empty(), "no evaluation windows");
     let score = |model: &dyn CarFollowingModel| -> Result<(Metrics, Metrics, Vec<WindowErrors>, Vec<PlatoonTrajectory>)> {
@@ -239,7 +234,7 @@ fn experiment(
          LSTM rows: mean ± sd over {} seeds, {} epochs each, backend {}; each run keeps the epoch with \
          the lowest closed-loop MAE on the validation part of the training split. Paper: Lin et al., on its own \
          reconstruction of I-80 (73 lane-2 platoons) — compare the ordering, not the values.\n\n",
-        a.split,
+        a.training.split,
         windows.len(),
         windows.iter().filter(|w| w.flags.is_empty()).count(),
         a.seeds,
@@ -382,7 +377,7 @@ fn reusable(run: &Run, a: &ExperimentArgs) -> bool {
         && r.config.seed == run.seed
         && r.config.epochs == a.epochs
         && r.config.backend == a.backend
-        && r.split == a.split
+        && r.split == a.training.split
         && a.max_windows.is_none_or(|m| r.fit_windows <= m)
 }
 
@@ -458,21 +453,21 @@ fn spawn_train(exe: &Path, a: &ExperimentArgs, r: &Run, log: &Path) -> Result<Ch
         "--backend",
         a.backend.name(),
     ])
-    .args(["--split", &a.split])
+    .args(["--split", &a.training.split])
     .arg("--data-dir")
-    .arg(&a.data.data_dir)
+    .arg(&a.training.data.data_dir)
     .args([
         "--dt",
-        &a.prep.dt.to_string(),
+        &a.training.prep.dt.to_string(),
         "--window",
-        &a.prep.window.to_string(),
+        &a.training.prep.window.to_string(),
     ])
-    .args(["--train-stride", &a.prep.train_stride.to_string()])
+    .args(["--train-stride", &a.training.prep.train_stride.to_string()])
     .arg("--out")
     .arg(&r.dir)
     .stdout(out.try_clone()?)
     .stderr(out);
-    if let Some(s) = a.prep.smooth {
+    if let Some(s) = a.training.prep.smooth {
         cmd.args(["--smooth", &s.to_string()]);
     }
     if let Some(n) = a.max_windows {

@@ -137,6 +137,21 @@ impl DataDir {
     }
 }
 
+/// The split a fitting command reads (`platoon train`, `calibrate`, `experiment`), with the data
+/// folder and the preparation.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct TrainingSplit {
+    /// The split: its fit windows are fitted on, its validation windows choose (an epoch, a
+    /// restart), its evaluation windows are only ever scored (`platoon data summary` lists the
+    /// splits).
+    #[arg(long, default_value = "i80-lane2")]
+    pub(crate) split: String,
+    #[command(flatten)]
+    pub(crate) data: DataDir,
+    #[command(flatten)]
+    pub(crate) prep: PrepArgs,
+}
+
 /// Which evaluation windows a command reads: a named split's, or a user's own tidy data
 /// (`platoon eval`, `platoon data windows`).
 #[derive(clap::Args, Debug, Clone)]

@@ -1,6 +1,6 @@
 //! `platoon train`: fit an LSTM variant on a split's training windows and save a checkpoint.
 
-use crate::{DataDir, PrepArgs, plots, progress};
+use crate::{TrainingSplit, plots, progress};
 use anyhow::{Context, Result, ensure};
 use platoon_core::OperatingDomain;
 use platoon_data::split;
@@ -21,13 +21,8 @@ pub struct TrainArgs {
     /// inverse-sigmoid for lstm-ss and int-lstm).
     #[arg(long)]
     pub schedule: Option<Schedule>,
-    /// The named split whose training windows are used (its evaluation windows never are).
-    #[arg(long, default_value = "i80-lane2")]
-    pub split: String,
     #[command(flatten)]
-    pub data: DataDir,
-    #[command(flatten)]
-    pub prep: PrepArgs,
+    pub training: TrainingSplit,
     /// Training epochs (also the schedules' `epoch` parameter).
     #[arg(long, default_value_t = 100)]
     pub epochs: usize,
@@ -60,8 +55,8 @@ pub struct TrainArgs {
 
 /// Runs `platoon train`.
 pub fn run(a: &TrainArgs) -> Result<()> {
-    let opts = a.prep.split_options()?;
-    let sp = a.data.load_split(&a.split, &opts)?;
+    let opts = a.training.prep.split_options()?;
+    let sp = a.training.data.load_split(&a.training.split, &opts)?;
     let (mut fit, mut val) = (sp.fit.clone(), sp.validation.clone());
     if let Some(n) = a.max_windows {
         ensure!(n > 0, "--max-windows must be positive");
@@ -71,7 +66,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     ensure!(
         !fit.is_empty(),
         "split `{}` has no training windows",
-        a.split
+        a.training.split
     );
     let cfg = TrainConfig {
         variant: a.variant,
@@ -83,7 +78,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         clip_norm: a.clip,
         seed: a.seed,
         backend: a.backend,
-        dt_s: a.prep.dt,
+        dt_s: a.training.prep.dt,
     };
     tracing::info!(
         variant = %cfg.variant, schedule = %cfg.schedule, fit = fit.len(), validation = val.len(),
@@ -107,7 +102,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     pb.finish_and_clear();
 
     let best = &trained.log[trained.best_epoch - 1];
-    let data_files: Vec<DataFileRecord> = split::tidy_files(&a.data.data_dir)?
+    let data_files: Vec<DataFileRecord> = split::tidy_files(&a.training.data.data_dir)?
         .iter()
         .filter(|p| {
             p.file_name()
@@ -121,12 +116,12 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         .collect();
     let record = TrainingRecord {
         config: cfg.clone(),
-        split: a.split.clone(),
+        split: a.training.split.clone(),
         prepare: PrepareRecord {
-            dt_s: a.prep.dt,
-            window_s: a.prep.window,
-            train_stride_s: a.prep.train_stride,
-            smooth_s: a.prep.smooth,
+            dt_s: a.training.prep.dt,
+            window_s: a.training.prep.window,
+            train_stride_s: a.training.prep.train_stride,
+            smooth_s: a.training.prep.smooth,
         },
         fit_windows: fit.len(),
         validation_windows: val.len(),
@@ -144,7 +139,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     let training = serde_json::to_value(&record).context("recording the training run")?;
     let mut ck = Checkpoint::new(
         cfg.variant.name(),
-        platoon_core::Seconds(a.prep.dt),
+        platoon_core::Seconds(a.training.prep.dt),
         trained.norm,
         trained.weights.clone(),
         training,
