@@ -31,8 +31,8 @@ pub enum ModelError {
     },
 }
 
-/// Two dts closer than this (seconds) are the same dt.
-pub const DT_TOLERANCE_S: f64 = 1e-9;
+/// Two dts closer than this (seconds) are the same dt: core's one definition.
+pub use platoon_core::drive::DT_TOLERANCE_S;
 
 /// Which compiled version of the fast step runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -194,7 +194,7 @@ impl LstmModel {
 
     /// `Ok` when `dt` is the dt the model was trained at (within [`DT_TOLERANCE_S`]).
     pub fn check_dt(&self, dt: Seconds) -> Result<(), ModelError> {
-        if (dt.get() - self.dt.get()).abs() <= DT_TOLERANCE_S {
+        if platoon_core::same_dt(dt, self.dt) {
             Ok(())
         } else {
             Err(ModelError::DtMismatch {
