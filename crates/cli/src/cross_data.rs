@@ -156,9 +156,11 @@ pub fn run(a: &ExperimentArgs) -> Result<()> {
     md.push_str(&format!(
         "Each row trains on every other group's spans (those sharing no vehicle with the evaluated \
          ones; fit windows at a 2 s stride, validation windows for model selection) and scores the \
-         held-out group's 20 s windows at dt 0.5 s, leader prescribed. Int-LSTM: mean ± sd over {} \
+         held-out group's {} s windows at dt {} s, leader prescribed. Int-LSTM: mean ± sd over {} \
          seeds, {} epochs, backend {}. Calibrated IDM: `platoon calibrate` on the same fit windows. \
          Paper IDM: Table III's parameters. The last row is the paper's protocol (i80-lane2).\n\n",
+        a.training.prep.window,
+        a.training.prep.dt,
         a.seeds,
         a.epochs,
         a.backend.name()

@@ -107,7 +107,7 @@ pub fn run(c: ExperimentCommand) -> Result<()> {
             experiment(
                 &a,
                 "table4",
-                "Table IV: platoon trajectory generation, 20 s at dt = 0.5 s",
+                "Table IV: platoon trajectory generation",
                 &rows,
                 true,
             )
@@ -230,12 +230,14 @@ fn experiment(
     let mut md = String::new();
     md.push_str(&format!("# {title}\n\n"));
     md.push_str(&format!(
-        "Split `{}`: {} evaluation windows (5 vehicles, 20 s, dt 0.5 s; {} without artefact flags). \
+        "Split `{}`: {} evaluation windows (5 vehicles, {} s, dt {} s; {} without artefact flags). \
          LSTM rows: mean ± sd over {} seeds, {} epochs each, backend {}; each run keeps the epoch with \
          the lowest closed-loop MAE on the validation part of the training split. Paper: Lin et al., on its own \
          reconstruction of I-80 (73 lane-2 platoons) — compare the ordering, not the values.\n\n",
         a.training.split,
         windows.len(),
+        a.training.prep.window,
+        a.training.prep.dt,
         windows.iter().filter(|w| w.flags.is_empty()).count(),
         a.seeds,
         a.epochs,
