@@ -5,7 +5,7 @@
 //! generation) are what to compare.
 
 use crate::models::{self, DEFAULT_VEHICLE_LENGTH};
-use crate::{DataDir, PrepArgs};
+use crate::{DataDir, PrepArgs, TrainingSplit};
 use anyhow::{Context, Result, ensure};
 use platoon_core::{GenerationOptions, generate};
 use platoon_data::ngsim::{NgsimOptions, read_ngsim};
@@ -37,13 +37,8 @@ pub enum BenchCommand {
         /// The model.
         #[arg(long, default_value = "idm")]
         model: String,
-        /// The split.
-        #[arg(long, default_value = "i80-lane2")]
-        split: String,
         #[command(flatten)]
-        data: DataDir,
-        #[command(flatten)]
-        prep: PrepArgs,
+        training: TrainingSplit,
         /// Runs per row; the best is reported.
         #[arg(long, default_value_t = 5)]
         repeat: usize,
@@ -58,13 +53,8 @@ pub enum BenchCommand {
         /// when there are several).
         #[arg(long, default_value_t = 3)]
         epochs: usize,
-        /// The split.
-        #[arg(long, default_value = "i80-lane2")]
-        split: String,
         #[command(flatten)]
-        data: DataDir,
-        #[command(flatten)]
-        prep: PrepArgs,
+        training: TrainingSplit,
     },
     /// Seconds per training epoch: not in this build (built without the `train` feature).
     #[cfg(not(feature = "train"))]
@@ -85,9 +75,7 @@ pub fn run(c: BenchCommand) -> Result<()> {
         } => ngsim(input, &data, repeat.max(1)),
         BenchCommand::Generate {
             model,
-            split,
-            data,
-            prep,
+            training: TrainingSplit { split, data, prep },
             repeat,
         } => gen_bench(&model, &split, &data, &prep, repeat.max(1)),
         #[cfg(not(feature = "train"))]
@@ -96,9 +84,7 @@ pub fn run(c: BenchCommand) -> Result<()> {
         BenchCommand::Train {
             variant,
             epochs,
-            split,
-            data,
-            prep,
+            training: TrainingSplit { split, data, prep },
         } => train_bench(variant, epochs.max(1), &split, &data, &prep),
         BenchCommand::Inference(a) => crate::bench_inference::run(&a),
     }
