@@ -186,14 +186,7 @@ pub fn run(a: &ExperimentArgs) -> Result<()> {
             p.time_headway.get()
         ));
     }
-    md.push_str(&format!(
-        "\nMade by `platoon experiment cross-data --seeds {} --epochs {} --jobs {} --backend {} --out {}`.\n",
-        a.seeds,
-        a.epochs,
-        a.jobs,
-        a.backend.name(),
-        a.out.display()
-    ));
+    md.push_str(&crate::experiment::made_by("cross-data", a));
     std::fs::create_dir_all(&a.out)?;
     write_atomically(&a.out.join("cross_data.md"), |w| {
         Ok(w.write_all(md.as_bytes())?)

@@ -285,15 +285,7 @@ fn experiment(
              training only differs once generated states are fed, as in Int-LSTM.\n",
         );
     }
-    md.push_str(&format!(
-        "\nMade by `platoon experiment {name} --seeds {} --epochs {} --jobs {} --backend {} --out {}`{}.\n",
-        a.seeds,
-        a.epochs,
-        a.jobs,
-        a.backend.name(),
-        a.out.display(),
-        a.max_windows.map_or(String::new(), |n| format!(" --max-windows {n}"))
-    ));
+    md.push_str(&made_by(name, a));
     md.push_str(&format!(
         "Plots: `{name}_ae_cdf.svg`, `{name}_pmaae_cdf.svg` (error distributions, pooled over seeds), \
          `{name}_trajectories.svg` (window {} for each model, seed 1), `{name}_heat_maps.svg`.\n",
@@ -477,4 +469,18 @@ fn spawn_train(exe: &Path, a: &ExperimentArgs, r: &Run, log: &Path) -> Result<Ch
     }
     cmd.spawn()
         .with_context(|| format!("starting {}", exe.display()))
+}
+
+/// The closing line of an experiment's table: the command that made it.
+pub(crate) fn made_by(name: &str, a: &ExperimentArgs) -> String {
+    format!(
+        "\nMade by `platoon experiment {name} --seeds {} --epochs {} --jobs {} --backend {} --out {}`{}.\n",
+        a.seeds,
+        a.epochs,
+        a.jobs,
+        a.backend.name(),
+        a.out.display(),
+        a.max_windows
+            .map_or(String::new(), |n| format!(" --max-windows {n}"))
+    )
 }
