@@ -8,18 +8,9 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn data_dir() -> PathBuf {
-    let dir = std::env::var_os("PLATOON_DATA_DIR").map_or_else(
-        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
-        PathBuf::from,
-    );
-    assert!(
-        dir.is_dir(),
-        "the whole-system tests need the shared data folder, not found at {}",
-        dir.display()
-    );
-    dir
-}
+#[path = "support/shared_data.rs"]
+mod shared_data;
+use shared_data::data_dir;
 
 fn platoon(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_platoon"))

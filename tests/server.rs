@@ -17,20 +17,11 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tonic::Code;
 
-const DEFAULT_LENGTH: Metres = Metres(4.7);
+const DEFAULT_LENGTH: Metres = platoon_core::DEFAULT_LEADER_LENGTH;
 
-fn data_dir() -> PathBuf {
-    let dir = std::env::var_os("PLATOON_DATA_DIR").map_or_else(
-        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
-        PathBuf::from,
-    );
-    assert!(
-        dir.is_dir(),
-        "the server tests need the shared data folder, not found at {}",
-        dir.display()
-    );
-    dir
-}
+#[path = "support/shared_data.rs"]
+mod shared_data;
+use shared_data::data_dir;
 
 fn shipped_dir() -> PathBuf {
     PathBuf::from(concat!(

@@ -15,18 +15,9 @@ use platoon_train::rollout::{RolloutBatch, bernoulli_mask, rollout};
 use platoon_train::{Backend, LstmNet, TrainConfig, Variant, normalizer, train};
 use std::path::PathBuf;
 
-fn data_dir() -> PathBuf {
-    let dir = std::env::var_os("PLATOON_DATA_DIR").map_or_else(
-        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
-        PathBuf::from,
-    );
-    assert!(
-        dir.is_dir(),
-        "the model tests need the shared data folder, not found at {}",
-        dir.display()
-    );
-    dir
-}
+#[path = "../../../tests/support/shared_data.rs"]
+mod shared_data;
+use shared_data::data_dir;
 
 fn windows(n: usize) -> Vec<PlatoonWindow> {
     let sp = load_split(&data_dir(), "i80-lane2", &SplitOptions::default()).expect("split");
