@@ -4,23 +4,9 @@
 
 use std::path::PathBuf;
 
-/// The shared data folder: `$PLATOON_DATA_DIR`, or `../shared/data` next to the repository.
-///
-/// Panics with a clear message when the folder is absent: these tests exist to run on the real
-/// files, so a missing folder is a failure, never a silent skip.
-pub fn data_dir() -> PathBuf {
-    let dir = std::env::var_os("PLATOON_DATA_DIR").map_or_else(
-        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")),
-        PathBuf::from,
-    );
-    assert!(
-        dir.is_dir(),
-        "the real-data tests need the shared data folder, not found at {} \
-         (set PLATOON_DATA_DIR to the folder that holds ngsim_raw/ and platoons/)",
-        dir.display()
-    );
-    dir
-}
+#[path = "../../../../tests/support/shared_data.rs"]
+mod shared_data;
+pub use shared_data::data_dir;
 
 /// A file under the data folder, which must exist.
 pub fn data_file(rel: &str) -> PathBuf {
