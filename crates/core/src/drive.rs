@@ -74,6 +74,17 @@ pub struct InputRange {
 }
 
 impl InputRange {
+    /// The range both cover, with the narrower blend band (empty overlaps collapse to a point at
+    /// the larger low end, so the model's weight falls off at once there).
+    pub fn intersection(&self, other: &InputRange) -> InputRange {
+        let low = self.low.max(other.low);
+        InputRange {
+            low,
+            high: self.high.min(other.high).max(low),
+            margin: self.margin.min(other.margin),
+        }
+    }
+
     /// 1 inside `[low, high]`, 0 at `margin` or further outside, linear in between.
     pub fn weight(&self, x: f64) -> f64 {
         let outside = if x < self.low {
@@ -129,6 +140,19 @@ pub fn window_inputs(window: &PlatoonWindow) -> impl Iterator<Item = FollowerInp
 }
 
 impl OperatingDomain {
+    /// Where both domains hold (an ensemble trusts its members only where all of them were
+    /// trained): each input's [`InputRange::intersection`], the stricter quantile, the fewer
+    /// samples.
+    pub fn intersection(&self, other: &OperatingDomain) -> OperatingDomain {
+        OperatingDomain {
+            quantile: self.quantile.max(other.quantile),
+            speed_mps: self.speed_mps.intersection(&other.speed_mps),
+            delta_v_mps: self.delta_v_mps.intersection(&other.delta_v_mps),
+            spacing_m: self.spacing_m.intersection(&other.spacing_m),
+            samples: self.samples.min(other.samples),
+        }
+    }
+
     /// Measures the domain of `inputs` (every input a model was trained on): the `quantile` and
     /// `1 − quantile` levels of each input, each with a blend margin of a quarter of its width
     /// (at least 1 m/s for v, 0.5 m/s for Δv and 5 m for spacing). `None` without inputs.

@@ -71,7 +71,10 @@ impl CarFollowingModel for Ensemble {
     }
 
     /// Inputs: the first member's; the record lists every member's kind, name and hash; the
-    /// content hash is `ensemble:` + the members' hashes joined by `+` (it changes when any does).
+    /// content hash is `ensemble:` + the members' hashes joined by `+` (it changes when any does);
+    /// the domain is where every member that records one was trained (their intersection; a
+    /// member without one, IDM, holds anywhere), so drop-in driving blends towards the fallback
+    /// outside it as it would for each member.
     fn card(&self) -> ModelCard {
         let cards: Vec<ModelCard> = self.members.iter().map(|m| m.card()).collect();
         ModelCard {
@@ -88,7 +91,10 @@ impl CarFollowingModel for Ensemble {
             dt: self.dt(),
             inputs: cards.first().map_or(&[], |c| c.inputs),
             state_floats: self.state_len(),
-            domain: None,
+            domain: cards
+                .iter()
+                .filter_map(|c| c.domain.clone())
+                .reduce(|a, b| a.intersection(&b)),
             record: serde_json::json!({
                 "members": cards
                     .iter()
@@ -229,6 +235,62 @@ mod tests {
         calibrated.params.accel = crate::MetresPerSecondSquared(1.0);
         let e2 = Ensemble::new("e", vec![Box::new(Counter(1.0)), Box::new(calibrated)]).unwrap();
         assert_ne!(e2.card().content_hash, c.content_hash);
+    }
+
+    /// A stateless member that records an operating domain.
+    struct Trained(crate::OperatingDomain);
+    impl CarFollowingModel for Trained {
+        fn name(&self) -> &str {
+            "trained"
+        }
+        fn dt(&self) -> Option<Seconds> {
+            Some(Seconds(0.5))
+        }
+        fn state_len(&self) -> usize {
+            0
+        }
+        fn card(&self) -> ModelCard {
+            ModelCard {
+                domain: Some(self.0.clone()),
+                ..Idm::paper().card()
+            }
+        }
+        fn step(&self, _: &[FollowerInput], _: &mut [f32], a: &mut [MetresPerSecondSquared]) {
+            a.fill(MetresPerSecondSquared::ZERO);
+        }
+    }
+
+    /// An ensemble is trusted only where every member with a domain was trained; IDM (no
+    /// domain) does not narrow it.
+    #[test]
+    fn card_domain_is_where_every_member_was_trained() {
+        use crate::drive::InputRange;
+        let range = |low, high| InputRange {
+            low,
+            high,
+            margin: 1.0,
+        };
+        let domain = |v: (f64, f64), s: (f64, f64)| crate::OperatingDomain {
+            quantile: 0.01,
+            speed_mps: range(v.0, v.1),
+            delta_v_mps: range(-3.0, 3.0),
+            spacing_m: range(s.0, s.1),
+            samples: 100,
+        };
+        let e = Ensemble::new(
+            "e",
+            vec![
+                Box::new(Trained(domain((0.0, 20.0), (5.0, 60.0)))),
+                Box::new(Idm::paper()),
+                Box::new(Trained(domain((2.0, 25.0), (4.0, 50.0)))),
+            ],
+        )
+        .unwrap();
+        let d = e.card().domain.expect("members with domains give one");
+        assert_eq!((d.speed_mps.low, d.speed_mps.high), (2.0, 20.0));
+        assert_eq!((d.spacing_m.low, d.spacing_m.high), (5.0, 50.0));
+        let only_idm = Ensemble::new("i", vec![Box::new(Idm::paper()), Box::new(Idm::paper())]);
+        assert!(only_idm.unwrap().card().domain.is_none());
     }
 
     #[test]
