@@ -39,7 +39,12 @@ def _server_args(p: argparse.ArgumentParser) -> None:
 
 def _replay_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("windows")
-    g.add_argument("--split", default="i80-lane2")
+    g.add_argument("--split", default="i80-lane2",
+                   help="the split whose evaluation windows are replayed (`platoon data summary` "
+                        "lists them; default i80-lane2)")
+    g.add_argument("--data", type=Path, metavar="PATH",
+                   help="replay your own tidy platoon file (or folder of them) instead of a split, "
+                        "windowed as `platoon eval --data` does")
     g.add_argument("--data-dir", type=Path, help="default $PLATOON_DATA_DIR or ../shared/data")
     g.add_argument("--windows", help="comma-separated window ids (source/span@start) to replay")
     g.add_argument("--limit", type=int, help="replay only the first N windows")
@@ -85,7 +90,7 @@ def _session(a, client_name: str, dt: float, drop_in: bool = False):
 def _load_windows(a):
     from . import data
     try:
-        ws = data.load_eval_windows(a.data_dir, a.split)
+        ws = data.load_eval_windows(a.data_dir, a.split, data_path=getattr(a, "data", None))
     except data.DataError as e:
         raise errors.DataError(str(e)) from None
     if a.windows:
@@ -105,11 +110,12 @@ def _load_windows(a):
 def run_replay(a, log=print) -> dict:
     from . import replay
     ws = _load_windows(a)
-    log(f"replaying {len(ws)} windows of {a.split} ({'traci' if a.traci else 'libsumo'})")
-    with _session(a, f"platoon_bridge replay {a.split}", ws[0].dt) as session:
+    source = str(a.data) if getattr(a, "data", None) else a.split
+    log(f"replaying {len(ws)} windows of {source} ({'traci' if a.traci else 'libsumo'})")
+    with _session(a, f"platoon_bridge replay {source}", ws[0].dt) as session:
         res = replay.replay(ws, session, use_traci=a.traci, idm=not a.no_idm,
                             on_server_loss=a.on_server_loss, log=log)
-    m = replay.score(res, a.split)
+    m = replay.score(res, source)
     replay.write_outputs(a.out, res, m)
     return m
 

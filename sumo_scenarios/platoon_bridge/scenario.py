@@ -1152,7 +1152,6 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     seen_collisions: set[tuple[str, str]] = set()
     speeds: dict[str, float] = {}
     sumo_held: set[str] = set()   # driven vehicles SUMO drives into and through a stop
-    sumo_driven = session is None
     driver = ServerDriver(sumo, session, dt, on_server_loss, log,
                           "SUMO's own model drives them from now on")
     t0 = time.perf_counter()
@@ -1186,7 +1185,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 if tid in observed:
                     watched.append(vid)
                     watched_set.add(vid)
-                if not sumo_driven and tid in driven_types:
+                if driver.driving and tid in driven_types:
                     V.setSpeedMode(vid, 0)
                     ctrl.append(vid)
                     ctrl_set.add(vid)
@@ -1196,7 +1195,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             res.arrived += S.getArrivedNumber()
             res.teleports += S.getStartingTeleportNumber()
             for vid in S.getEndingTeleportIDList():
-                if not sumo_driven and type_of.get(vid) in driven_types and vid not in ctrl_set:
+                if driver.driving and type_of.get(vid) in driven_types and vid not in ctrl_set:
                     V.setSpeedMode(vid, 0)
                     ctrl.append(vid)
                     ctrl_set.add(vid)
@@ -1249,7 +1248,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             ids = V.getIDList()
             prev_speeds, speeds = speeds, {}
             lc_help: dict[str, bool] = {}   # driven vehicle → whether it helps a merger
-            see = merging is not None and multi_lane and not sumo_driven
+            see = merging is not None and multi_lane and driver.driving
             get_signals = V.getSignals
             for vid in ids:
                 v = speeds[vid] = V.getSpeed(vid)
@@ -1281,7 +1280,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 res.speed_std_sum += math.sqrt(sum((x - mean) ** 2 for x in vs) / len(vs))
                 res.speed_std_steps += 1
             # The observed vehicles: what the server needs (if driven) and what is measured.
-            drive = ctrl and not sumo_driven
+            drive = ctrl and driver.driving
             rows: list[tuple] = []   # one per driven vehicle, the request's columns
             names: list[str] = []
             get_allowed, get_leader = V.getAllowedSpeed, V.getLeader
@@ -1451,7 +1450,6 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                                     "pass_distance_m": req["pass_d"],
                                     "pass_time_s": req["pass_t"]}):
                 res.server_lost = driver.lost
-                sumo_driven = True
                 ctrl, ctrl_set = [], set()
                 continue
             ended = []

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import unittest
 
-from support import data_dir
+from support import binary, data_dir, run_bridge, tmpdir
 
 from platoon_bridge import regress, stubs
 from platoon_bridge.client import IdMap
@@ -32,6 +32,40 @@ class Units(unittest.TestCase):
             self.assertAlmostEqual(w["mae_m"], maes[n], delta=1e-8)
         clean = [e for e, r in zip(maes, res.runs) if not r.window.flags]
         self.assertEqual(m["unflagged"]["windows"], len(clean))
+
+    def test_replay_of_a_users_own_file(self):
+        """`replay --data FILE`: a tidy file made here (the first AstaZero span, thinned to
+        about 3.3 Hz, a rate that does not divide 0.5 s) is windowed by the Rust rules and
+        replayed in SUMO; its metrics equal `platoon eval --data` on the same file."""
+        import csv
+        import gzip
+        import json
+        import subprocess
+        d = tmpdir("own-file")
+        src = data_dir() / "platoons" / "openacc_astazero.csv.gz"
+        with gzip.open(src, "rt", newline="") as f, open(d / "mine.csv", "w", newline="") as out:
+            r, w = csv.reader(f), csv.writer(out)
+            h = next(r)
+            w.writerow(h)
+            first = None
+            for row in r:
+                first = first or row[h.index("platoon_id")]
+                if row[h.index("platoon_id")] != first:
+                    break
+                if round(float(row[h.index("t_s")]) * 10) % 3 == 0:
+                    w.writerow(row)
+        p = run_bridge("replay", "--spawn-server", "idm", "--no-idm", "--data", str(d / "mine.csv"),
+                       "--out", str(d / "replay"))
+        self.assertEqual(p.returncode, 0, p.stderr[-2000:])
+        e = subprocess.run([str(binary()), "eval", "--model", "idm", "--data", str(d / "mine.csv"),
+                            "--out", str(d / "eval")], capture_output=True, text=True)
+        self.assertEqual(e.returncode, 0, e.stderr[-2000:])
+        got = json.loads((d / "replay" / "metrics.json").read_text())
+        want = json.loads((d / "eval" / "metrics.json").read_text())
+        self.assertGreater(got["windows"], 10)
+        self.assertEqual(got["windows"], want["windows"])
+        self.assertAlmostEqual(got["mae_m"], want["mae_m"], delta=1e-3)
+        self.assertAlmostEqual(got["mmaae_m"], want["mmaae_m"], delta=1e-3)
 
     def test_conflict_point_of_two_paths(self):
         from platoon_bridge.scenario import _crossing

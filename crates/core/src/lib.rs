@@ -12,7 +12,11 @@
 //!   vehicle's and the road's limits, safe speed;
 //! - [`platoon`]: [`PlatoonWindow`] (a recorded platoon) and [`PlatoonTrajectory`] (a generated one);
 //! - [`generate`]: offline platoon generation, leader prescribed, followers from generated states;
-//! - [`metrics`]: the paper's MAE, MMaAE, AE and PMaAE.
+//! - [`metrics`]: the paper's MAE, MMaAE, AE and PMaAE;
+//! - [`score`]: offline generation scored against the record, and the window to plot;
+//! - [`card`]: [`ModelCard`], what every model says about itself;
+//! - [`safety`]: [`Safety`], simple limits on a model's answer (the server's raw sessions);
+//! - [`ensemble`]: [`Ensemble`], the mean of several models.
 //!
 //! ## Terminology
 //!
