@@ -5,7 +5,7 @@
 //! training data* (Punzo et al. 2021; Treiber & Kesting, *Traffic Flow Dynamics*, ch. 16): this
 //! is that baseline. The objective is the one the LSTM is selected on: the closed-loop MAE of
 //! position over the windows, leader prescribed, followers generated from each other
-//! ([`crate::generate`]).
+//! ([`crate::generate`](mod@crate::generate)).
 //!
 //! ## Nelder–Mead, as used here
 //!

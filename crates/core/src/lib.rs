@@ -11,7 +11,7 @@
 //! - [`drive`]: drop-in driving in a simulator: operating domain, free-road fallback, the
 //!   vehicle's and the road's limits, safe speed;
 //! - [`platoon`]: [`PlatoonWindow`] (a recorded platoon) and [`PlatoonTrajectory`] (a generated one);
-//! - [`generate`]: offline platoon generation, leader prescribed, followers from generated states;
+//! - [`generate`](mod@generate): offline platoon generation, leader prescribed, followers from generated states;
 //! - [`metrics`]: the paper's MAE, MMaAE, AE and PMaAE;
 //! - [`score`]: offline generation scored against the record, and the window to plot;
 //! - [`card`]: [`ModelCard`], what every model says about itself;

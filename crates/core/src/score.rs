@@ -1,5 +1,5 @@
 //! Offline generation scored: a model drives every window (leader prescribed, followers from
-//! their recorded initial state, [`crate::generate`]) and the paper's metrics compare it with the
+//! their recorded initial state, [`crate::generate`](mod@crate::generate)) and the paper's metrics compare it with the
 //! record ([`crate::metrics`]). Used by `platoon eval`, the experiments, training's validation and
 //! the cross-data table, so the protocol is written once.
 
