@@ -115,7 +115,7 @@ def run_replay(a, log=print) -> dict:
     with _session(a, f"platoon_bridge replay {source}", ws[0].dt) as session:
         res = replay.replay(ws, session, use_traci=a.traci, idm=not a.no_idm,
                             on_server_loss=a.on_server_loss, log=log)
-    m = replay.score(res, source)
+    m = replay.score(res, source, trajectories=replay.write_trajectories(a.out, res))
     replay.write_outputs(a.out, res, m)
     return m
 

@@ -257,17 +257,21 @@ def _write_trajectories(f, result: ReplayResult) -> None:
                         f"{xi},{vi},{flags}\n")
 
 
-def _platoon_score(result: ReplayResult, columns: list[str], binary: Path | None) -> dict:
-    """``platoon score`` on this replay's trajectories: the paper's metrics exist once, in
+def _platoon_score(result: ReplayResult, columns: list[str], binary: Path | None,
+                   trajectories: Path | None) -> dict:
+    """``platoon score`` on this replay's trajectories (the file ``trajectories`` when it is
+    already written, else a temporary one): the paper's metrics exist once, in
     ``crates/core/src/metrics.rs``. Returns its JSON: ``scores`` (``{column: metrics}``) and
     ``oscillation_window`` (the index of the window to plot)."""
     from .errors import UsageError
     from .server import find_binary
     exe = Path(binary) if binary else find_binary()
     with tempfile.TemporaryDirectory(prefix="platoon-score.") as d:
-        path = Path(d) / "trajectories.csv"
-        with open(path, "w") as f:
-            _write_trajectories(f, result)
+        path = trajectories
+        if path is None:
+            path = Path(d) / "trajectories.csv"
+            with open(path, "w") as f:
+                _write_trajectories(f, result)
         cmd = [str(exe), "score", "--trajectories", str(path)]
         for c in columns:
             cmd += ["--generated", c]
@@ -280,12 +284,15 @@ def _platoon_score(result: ReplayResult, columns: list[str], binary: Path | None
     return out
 
 
-def score(result: ReplayResult, split: str, binary: Path | None = None) -> dict:
+def score(result: ReplayResult, split: str, binary: Path | None = None,
+          trajectories: Path | None = None) -> dict:
     """metrics.json: the server-driven followers (``mae_m``/``mmaae_m``) and SUMO's IDM, scored by
-    ``platoon score`` (``binary``: default :func:`platoon_bridge.server.find_binary`)."""
+    ``platoon score`` (``binary``: default :func:`platoon_bridge.server.find_binary`) on
+    ``trajectories`` (this result's, from :func:`write_trajectories`) or on a temporary copy."""
     runs = result.runs
     has_idm = bool(runs and runs[0].x_idm)
-    scored = _platoon_score(result, ["x_sumo_m"] + (["x_sumo_idm_m"] if has_idm else []), binary)
+    scored = _platoon_score(result, ["x_sumo_m"] + (["x_sumo_idm_m"] if has_idm else []), binary,
+                            trajectories)
     scores = scored["scores"]
     agg = scores["x_sumo_m"]
     out = {
@@ -326,9 +333,18 @@ def score(result: ReplayResult, split: str, binary: Path | None = None) -> dict:
     return out
 
 
-def write_outputs(out_dir: Path, result: ReplayResult, m: dict) -> None:
+def write_trajectories(out_dir: Path, result: ReplayResult) -> Path:
+    """``OUT/trajectories.csv`` (written whole or not at all); returns its path."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    write_atomically(out_dir / "trajectories.csv", lambda f: _write_trajectories(f, result))
+    path = out_dir / "trajectories.csv"
+    write_atomically(path, lambda f: _write_trajectories(f, result))
+    return path
+
+
+def write_outputs(out_dir: Path, result: ReplayResult, m: dict) -> None:
+    """``trajectories.svg`` and ``metrics.json`` beside the trajectories (see
+    :func:`write_trajectories`, written first so that ``platoon score`` reads that very file)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
     from . import plots
     pick = next((r for r in result.runs if r.window.id == m.get("plot_window")), result.runs[0])
     write_atomically(out_dir / "trajectories.svg", lambda f: f.write(plots.window_svg(pick)))
