@@ -7,7 +7,7 @@
 //! ([`DropInColumns::validate`]). What depends on the session (step order, the vehicle limit,
 //! repeated or ended ids against the rows it holds) is [`crate::session::Session::step`]'s.
 
-use crate::dropin::DropInColumns;
+use crate::dropin::{DropInColumns, Rule};
 use crate::error::SessionError;
 use crate::pb;
 use platoon_core::{
@@ -46,29 +46,6 @@ impl StepBatch {
     }
 }
 
-/// `field[index] = value` must be finite and ≥ 0 (or > 0 when `positive`).
-fn check(
-    field: &'static str,
-    index: usize,
-    value: f64,
-    positive: bool,
-) -> Result<(), SessionError> {
-    let ok = value.is_finite() && if positive { value > 0.0 } else { value >= 0.0 };
-    if ok {
-        return Ok(());
-    }
-    Err(SessionError::BadValue {
-        field,
-        index,
-        value,
-        need: if positive {
-            "finite and > 0"
-        } else {
-            "finite and ≥ 0"
-        },
-    })
-}
-
 impl TryFrom<pb::StepRequest> for StepBatch {
     type Error = SessionError;
 
@@ -99,13 +76,13 @@ impl TryFrom<pb::StepRequest> for StepBatch {
             std::mem::take(&mut req.has_leader)
         };
         for (i, &leader) in has_leader.iter().enumerate() {
-            check("speed_mps", i, req.speed_mps[i], false)?;
+            Rule::NonNegative.check("speed_mps", i, req.speed_mps[i])?;
             if leader {
-                check("leader_speed_mps", i, req.leader_speed_mps[i], false)?;
-                check("spacing_m", i, req.spacing_m[i], false)?;
+                Rule::NonNegative.check("leader_speed_mps", i, req.leader_speed_mps[i])?;
+                Rule::NonNegative.check("spacing_m", i, req.spacing_m[i])?;
             }
             if let Some(&l) = req.leader_length_m.get(i) {
-                check("leader_length_m", i, l, true)?;
+                Rule::Positive.check("leader_length_m", i, l)?;
             }
         }
         let drop_in = DropInColumns::take(&mut req);

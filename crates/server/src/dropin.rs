@@ -72,8 +72,9 @@ impl DropInColumns {
     }
 }
 
+/// What a value of a request must be (the one set of value rules of a step request).
 #[derive(Clone, Copy)]
-enum Rule {
+pub(crate) enum Rule {
     Positive,
     PositiveOrInf,
     NonNegative,
@@ -81,6 +82,24 @@ enum Rule {
 }
 
 impl Rule {
+    /// `field[index] = value` meets the rule, or the refusal naming it.
+    pub(crate) fn check(
+        self,
+        field: &'static str,
+        index: usize,
+        value: f64,
+    ) -> Result<(), SessionError> {
+        if self.ok(value) {
+            return Ok(());
+        }
+        Err(SessionError::BadValue {
+            field,
+            index,
+            value,
+            need: self.need(),
+        })
+    }
+
     fn ok(self, x: f64) -> bool {
         match self {
             Rule::Positive => x.is_finite() && x > 0.0,
@@ -111,13 +130,8 @@ impl DropInColumns {
                     n,
                 });
             }
-            if let Some((index, x)) = values.iter().enumerate().find(|(_, x)| !rule.ok(**x)) {
-                return Err(SessionError::BadValue {
-                    field,
-                    index,
-                    value: *x,
-                    need: rule.need(),
-                });
+            for (index, &x) in values.iter().enumerate() {
+                rule.check(field, index, x)?;
             }
         }
         for index in 0..n {
