@@ -27,6 +27,12 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
+/// The most vehicles a step may have to run on the async worker that received it (larger ones
+/// run on tokio's blocking pool). About 0.3 ms of single-thread inference with the AVX2 kernel
+/// (`platoon bench inference`), below the 4096 vehicles from which the step splits across
+/// threads; the drop-in checks add about as much again.
+pub const INLINE_STEP_MAX_VEHICLES: usize = 1024;
+
 /// The service state shared by every connection.
 #[derive(Debug)]
 pub struct Shared {
@@ -156,16 +162,26 @@ impl CarFollowingService {
         m.request(method);
         m.in_flight.add(1);
         let t0 = Instant::now();
+        let req_vehicles = req.vehicle_ids.len();
         let result = match self.lookup(&req.session_id) {
             Err(e) => Err(e),
             Ok(session) => {
                 // The request is checked and converted before the session is locked.
-                tokio::task::spawn_blocking(move || {
+                let run = move || {
                     let batch = StepBatch::try_from(req)?;
                     Ok(lock(&session).step(batch, Instant::now())?.into())
-                })
-                .await
-                .unwrap_or_else(|e| Err(Status::internal(format!("step task failed: {e}"))))
+                };
+                // A small step runs on the async worker that received it: handing it to the
+                // blocking pool and back costs two thread wake-ups, more than the step itself
+                // below a few hundred vehicles. A large one goes to the blocking pool, so that
+                // it does not hold a worker that other connections need.
+                if req_vehicles <= INLINE_STEP_MAX_VEHICLES {
+                    run()
+                } else {
+                    tokio::task::spawn_blocking(run)
+                        .await
+                        .unwrap_or_else(|e| Err(Status::internal(format!("step task failed: {e}"))))
+                }
             }
         };
         if result.is_ok() {
