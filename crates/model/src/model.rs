@@ -5,8 +5,7 @@ use crate::activation::sigmoid_exact;
 use crate::fast::{self, Fast, LANES};
 use crate::weights::{LstmWeights, Normalizer, WeightsError};
 use platoon_core::{CarFollowingModel, FollowerInput, MetresPerSecondSquared, Seconds};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, PoisonError};
+use std::sync::OnceLock;
 
 /// Why a model cannot be built or used as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -56,17 +55,17 @@ impl Kernel {
 
 /// The fewest vehicles each thread of a split step gets: [`CarFollowingModel::step`] uses
 /// `min(threads, n / PARALLEL_MIN_CHUNK)` threads, so a batch is split only from
-/// `2 · PARALLEL_MIN_CHUNK` = 2048 vehicles.
+/// `2 · PARALLEL_MIN_CHUNK` = 4096 vehicles.
 ///
-/// Why 1024: one thread steps a vehicle in about 160–190 ns (AVX2 kernel, `platoon bench
-/// inference`, 2-core AMD EPYC VM) and starting and joining a scoped thread costs 26–65 µs, so
-/// two threads could pay from about a thousand vehicles each. Measured on that VM, idle, they
-/// did not: 1.18× at 2048, 0.82× at 4096, 0.98–1.02× at 10 000 vehicles (`platoon bench
-/// inference --ns 2048,4096,10000 --threads 2`), because a thread woken on an idle vCPU there
-/// runs slowly for milliseconds (a spinning helper thread measured 1.99× from 2 ms of work).
-/// On machines whose cores wake fast it should pay (not measured here); set [`THREADS_ENV`] to 1
-/// where it does not.
-pub const PARALLEL_MIN_CHUNK: usize = 1024;
+/// Why 2048: measured on this project's 2-vCPU AMD EPYC VM (`platoon bench inference --ns
+/// 1000,2048,4096,10000`, helpers from the [`helpers`] pool), two threads gave 0.86× at 1000,
+/// 0.95× at 2048, 1.05× at 4096 and 1.10× at 10 000 vehicles: below 4096 the split costs more
+/// than it saves. The split pays little there because the VM's two vCPUs share one core's
+/// vector units: a pure in-L1 FMA loop ran 0.77× as fast on two threads as on one, and two
+/// single-thread `bench inference` processes side by side each slowed by 25–50 %. On machines
+/// with two real cores it should pay from fewer vehicles (not measured here); set
+/// [`THREADS_ENV`] to 1 where it does not.
+pub const PARALLEL_MIN_CHUNK: usize = 2048;
 
 /// The default cap on [`LstmModel::threads`] when [`THREADS_ENV`] is not set.
 pub const MAX_DEFAULT_THREADS: usize = 8;
@@ -134,7 +133,7 @@ impl LstmModel {
     /// The most threads [`CarFollowingModel::step`] splits a batch across: from [`THREADS_ENV`]
     /// when set, else the CPUs available, at most [`MAX_DEFAULT_THREADS`]; see
     /// [`LstmModel::with_threads`]. A batch of n vehicles uses
-    /// `min(threads, n / PARALLEL_MIN_CHUNK)` of them (one below 2048 vehicles). The answers do
+    /// `min(threads, n / PARALLEL_MIN_CHUNK)` of them (one below 4096 vehicles). The answers do
     /// not depend on it: each vehicle's arithmetic is its own, the same whichever thread does it.
     pub fn threads(&self) -> usize {
         self.threads
@@ -262,8 +261,8 @@ impl LstmModel {
         self.threads.min(n / PARALLEL_MIN_CHUNK).max(1)
     }
 
-    /// Runs `f` on `threads` contiguous chunks of whole [`LANES`]-blocks, on `threads − 1`
-    /// scoped threads and the calling one. Lengths already checked.
+    /// Runs `f` on `threads` contiguous chunks of whole [`LANES`]-blocks: the first on the
+    /// calling thread, the others on the [`helpers`] pool. Lengths already checked.
     fn split<I: Sync, A: Send>(
         &self,
         threads: usize,
@@ -283,36 +282,30 @@ impl LstmModel {
             return;
         }
         let s = self.state_len;
-        // The chunks as work items that any thread takes, so that one which cannot be started
-        // (resource limits) is no reason to fail a step: the others, this one included, take
-        // its chunk.
-        type Item<'a, I, A> = Mutex<Option<(&'a [I], &'a mut [f32], &'a mut [A])>>;
-        let items: Vec<Item<'_, I, A>> = inputs
+        let f = &f;
+        let mut chunks = inputs
             .chunks(chunk)
             .zip(state.chunks_mut(chunk * s))
-            .zip(accel.chunks_mut(chunk))
-            .map(|((i, st), a)| Mutex::new(Some((i, st, a))))
-            .collect();
-        let next = AtomicUsize::new(0);
-        let work = || {
-            while let Some(item) = items.get(next.fetch_add(1, Ordering::Relaxed)) {
-                let taken = item.lock().unwrap_or_else(PoisonError::into_inner).take();
-                if let Some((i, st, a)) = taken {
+            .zip(accel.chunks_mut(chunk));
+        let Some(((i0, s0), a0)) = chunks.next() else {
+            return;
+        };
+        match helpers() {
+            // The other chunks go to the helper threads while this thread steps the first one.
+            Some(pool) => pool.in_place_scope(|scope| {
+                for ((i, st), a) in chunks {
+                    scope.spawn(move |_| f(i, st, a));
+                }
+                f(i0, s0, a0);
+            }),
+            // No helper thread could be started: this thread steps every chunk, in order.
+            None => {
+                f(i0, s0, a0);
+                for ((i, st), a) in chunks {
                     f(i, st, a);
                 }
             }
-        };
-        std::thread::scope(|scope| {
-            for _ in 1..items.len() {
-                let started = std::thread::Builder::new()
-                    .name("platoon-model".into())
-                    .spawn_scoped(scope, work);
-                if started.is_err() {
-                    break;
-                }
-            }
-            work();
-        });
+        }
     }
 
     /// The reference step: the definition written as plain loops over the unpacked weights,
@@ -448,6 +441,28 @@ impl CarFollowingModel for LstmModel {
             accel,
         );
     }
+}
+
+/// The helper threads of every split step in this process: a rayon pool of
+/// `default_threads() − 1` threads (at least one), started by the first split step; `None` when
+/// it could not be started (the split step then runs its chunks on the calling thread).
+///
+/// Why a pool and not threads started per step: a helper that is already running picks up its
+/// chunk within microseconds, where starting and joining a thread each step cost 26–65 µs and,
+/// on the 2-vCPU VM this project is measured on, a fresh thread ran slowly for its first
+/// milliseconds (10 000 vehicles: 0.93–1.08× with a thread per step, see `platoon bench
+/// inference`). rayon keeps the pool's `unsafe` (handing borrowed chunks to threads that outlive
+/// the call) out of this crate.
+fn helpers() -> Option<&'static rayon::ThreadPool> {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(default_threads().saturating_sub(1).max(1))
+            .thread_name(|k| format!("platoon-model-{k}"))
+            .build()
+            .ok()
+    })
+    .as_ref()
 }
 
 /// [`LstmModel::threads`] when a model is built: [`THREADS_ENV`], else the CPUs available.
