@@ -5,7 +5,8 @@ use crate::activation::sigmoid_exact;
 use crate::fast::{self, Fast, LANES};
 use crate::weights::{LstmWeights, Normalizer, WeightsError};
 use platoon_core::{CarFollowingModel, FollowerInput, MetresPerSecondSquared, Seconds};
-use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, OnceLock, PoisonError};
 
 /// Why a model cannot be built or used as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -55,17 +56,23 @@ impl Kernel {
 
 /// The fewest vehicles each thread of a split step gets: [`CarFollowingModel::step`] uses
 /// `min(threads, n / PARALLEL_MIN_CHUNK)` threads, so a batch is split only from
-/// `2 · PARALLEL_MIN_CHUNK` = 4096 vehicles.
+/// `2 · PARALLEL_MIN_CHUNK` = 1024 vehicles.
 ///
-/// Why 2048: measured on this project's 2-vCPU AMD EPYC VM (`platoon bench inference --ns
-/// 1000,2048,4096,10000`, helpers from the [`helpers`] pool), two threads gave 0.86× at 1000,
-/// 0.95× at 2048, 1.05× at 4096 and 1.10× at 10 000 vehicles: below 4096 the split costs more
-/// than it saves. The split pays little there because the VM's two vCPUs share one core's
-/// vector units: a pure in-L1 FMA loop ran 0.77× as fast on two threads as on one, and two
-/// single-thread `bench inference` processes side by side each slowed by 25–50 %. On machines
-/// with two real cores it should pay from fewer vehicles (not measured here); set
-/// [`THREADS_ENV`] to 1 where it does not.
-pub const PARALLEL_MIN_CHUNK: usize = 2048;
+/// Why 512: measured on this project's 2-vCPU AMD EPYC VM (`platoon bench inference --ns
+/// 256,512,1000,4096,10000`: helper threads from one pool, 8 chunks
+/// per thread), two threads gave 0.93× at 256, 1.07–1.12× at 512, 1.44–1.50× at 1000,
+/// 1.5–1.55× at 4096 and 1.57–1.66× at 10 000 vehicles, one thread's time over two's. Less than
+/// 2× because the VM's two vCPUs share one core's vector units: a pure in-L1 FMA loop ran 0.77×
+/// as fast on two threads as on one, and two single-thread `bench inference` processes side by
+/// side each slowed by 25–50 %. On machines with two real cores it should pay from fewer
+/// vehicles (not measured here); set [`THREADS_ENV`] to 1 where it does not.
+pub const PARALLEL_MIN_CHUNK: usize = 512;
+
+/// The chunks per thread a split step cuts its batch into (see [`LstmModel::threads`]): more
+/// than one, so that a thread that starts late or runs slowly takes fewer of them. Measured
+/// (10 000 vehicles, 2 threads, as [`PARALLEL_MIN_CHUNK`]): 1 chunk per thread 1.10×, 4 chunks
+/// 1.57×, 8 chunks 1.64–1.66×.
+const CHUNKS_PER_THREAD: usize = 8;
 
 /// The default cap on [`LstmModel::threads`] when [`THREADS_ENV`] is not set.
 pub const MAX_DEFAULT_THREADS: usize = 8;
@@ -133,7 +140,7 @@ impl LstmModel {
     /// The most threads [`CarFollowingModel::step`] splits a batch across: from [`THREADS_ENV`]
     /// when set, else the CPUs available, at most [`MAX_DEFAULT_THREADS`]; see
     /// [`LstmModel::with_threads`]. A batch of n vehicles uses
-    /// `min(threads, n / PARALLEL_MIN_CHUNK)` of them (one below 4096 vehicles). The answers do
+    /// `min(threads, n / PARALLEL_MIN_CHUNK)` of them (one below 1024 vehicles). The answers do
     /// not depend on it: each vehicle's arithmetic is its own, the same whichever thread does it.
     pub fn threads(&self) -> usize {
         self.threads
@@ -261,8 +268,9 @@ impl LstmModel {
         self.threads.min(n / PARALLEL_MIN_CHUNK).max(1)
     }
 
-    /// Runs `f` on `threads` contiguous chunks of whole [`LANES`]-blocks: the first on the
-    /// calling thread, the others on the [`helpers`] pool. Lengths already checked.
+    /// Runs `f` on contiguous chunks of whole [`LANES`]-blocks, [`CHUNKS_PER_THREAD`] per
+    /// thread, taken in turn by the calling thread and `threads − 1` tasks on the [`helpers`]
+    /// pool. Lengths already checked.
     fn split<I: Sync, A: Send>(
         &self,
         threads: usize,
@@ -276,35 +284,41 @@ impl LstmModel {
         // Whole blocks per chunk: the one-thread step cuts the batch into blocks of LANES from
         // vehicle 0 and the remainder at the end; chunks that start on a multiple of LANES cut
         // it at the same places, the remainder still last.
-        let chunk = n.div_ceil(threads).next_multiple_of(LANES);
-        if threads == 1 || chunk >= n {
+        let chunk = n
+            .div_ceil(threads * CHUNKS_PER_THREAD)
+            .next_multiple_of(LANES);
+        let pool = helpers();
+        if threads == 1 || chunk >= n || pool.is_none() {
+            // (No helper thread could be started: this thread steps the whole batch.)
             f(inputs, state, accel);
             return;
         }
         let s = self.state_len;
-        let f = &f;
-        let mut chunks = inputs
+        // The chunks as work items that whichever thread is free takes next: a helper that
+        // starts late (a vCPU waking up) leaves more of them to this thread.
+        type Item<'a, I, A> = Mutex<Option<(&'a [I], &'a mut [f32], &'a mut [A])>>;
+        let items: Vec<Item<'_, I, A>> = inputs
             .chunks(chunk)
             .zip(state.chunks_mut(chunk * s))
-            .zip(accel.chunks_mut(chunk));
-        let Some(((i0, s0), a0)) = chunks.next() else {
-            return;
-        };
-        match helpers() {
-            // The other chunks go to the helper threads while this thread steps the first one.
-            Some(pool) => pool.in_place_scope(|scope| {
-                for ((i, st), a) in chunks {
-                    scope.spawn(move |_| f(i, st, a));
-                }
-                f(i0, s0, a0);
-            }),
-            // No helper thread could be started: this thread steps every chunk, in order.
-            None => {
-                f(i0, s0, a0);
-                for ((i, st), a) in chunks {
+            .zip(accel.chunks_mut(chunk))
+            .map(|((i, st), a)| Mutex::new(Some((i, st, a))))
+            .collect();
+        let next = AtomicUsize::new(0);
+        let work = || {
+            while let Some(item) = items.get(next.fetch_add(1, Ordering::Relaxed)) {
+                let taken = item.lock().unwrap_or_else(PoisonError::into_inner).take();
+                if let Some((i, st, a)) = taken {
                     f(i, st, a);
                 }
             }
+        };
+        if let Some(pool) = pool {
+            pool.in_place_scope(|scope| {
+                for _ in 1..threads.min(items.len()) {
+                    scope.spawn(|_| work());
+                }
+                work();
+            });
         }
     }
 

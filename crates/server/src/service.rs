@@ -28,9 +28,8 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 /// The most vehicles a step may have to run on the async worker that received it (larger ones
-/// run on tokio's blocking pool). About 0.3 ms of single-thread inference with the AVX2 kernel
-/// (`platoon bench inference`), below the 4096 vehicles from which the step splits across
-/// threads; the drop-in checks add about as much again.
+/// run on tokio's blocking pool). About 0.16–0.3 ms of single-thread inference with the AVX2
+/// kernel (`platoon bench inference`); the drop-in checks add about as much again.
 pub const INLINE_STEP_MAX_VEHICLES: usize = 1024;
 
 /// The service state shared by every connection.
