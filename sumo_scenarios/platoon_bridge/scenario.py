@@ -851,12 +851,14 @@ class _NoOvertakingRight:
         return x
 
     def _left_leaders(self, vid: str, lane: str, pos: float, lane_len: float, lim: tuple,
-                      now: float, types: "_Types", type_of: dict) -> list[tuple[str, float]]:
+                      now: float, positions: dict, types: "_Types",
+                      type_of: dict) -> list[tuple[str, float]]:
         """The leader on the lane to the left, as ``getLeftLeaders`` gives it (the first vehicle
         whose back is not behind this one's back; gap = its back − this front − minGap), read
         from the lane's sorted vehicles once a step: ``getLeftLeaders`` costs 4.8 µs a call,
         five times a plain getter, and is used only near the lane's end, where the leader may
-        be on the next edge."""
+        be on the next edge. ``positions``: lane positions already read this step (vehicle →
+        m); those read here are added."""
         if self.step != now:
             self.step = now
             self.rows.clear()
@@ -868,7 +870,10 @@ class _NoOvertakingRight:
             row = self.rows[left] = []
             for nid in ids:
                 tid = type_of.get(nid) or self.V.getTypeID(nid)
-                row.append((self.V.getLanePosition(nid) - types.get(tid)[5], nid))
+                p = positions.get(nid)
+                if p is None:
+                    p = positions[nid] = self.V.getLanePosition(nid)
+                row.append((p - types.get(tid)[5], nid))
         length, mingap = lim[5], lim[3]
         k = bisect.bisect_left(row, (pos - length - 1e-9, ""))
         if k < len(row):
@@ -879,14 +884,15 @@ class _NoOvertakingRight:
         return []
 
     def cap(self, vid: str, tid: str, lane: str, pos: float, lane_len: float, v: float,
-            lim: tuple, dt: float, now: float, speeds: dict, types: "_Types",
-            type_of: dict) -> float:
+            lim: tuple, dt: float, now: float, speeds: dict, positions: dict,
+            types: "_Types", type_of: dict) -> float:
         decel = lim[1]
         if v < self.CONGESTED or lane.startswith(":") or not self._has_left(lane) \
                 or self._exempt(tid):
             return math.inf
         cap = math.inf
-        for nid, gap in self._left_leaders(vid, lane, pos, lane_len, lim, now, types, type_of):
+        for nid, gap in self._left_leaders(vid, lane, pos, lane_len, lim, now, positions,
+                                           types, type_of):
             nv = speeds.get(nid)
             if nv is None:
                 nv = self.V.getSpeed(nid)
@@ -1250,6 +1256,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             lc_help: dict[str, bool] = {}   # driven vehicle → whether it helps a merger
             see = merging is not None and multi_lane and driver.driving
             get_signals = V.getSignals
+            get_allowed, get_leader = V.getAllowedSpeed, V.getLeader
+            get_lane, get_pos = V.getLaneID, V.getLanePosition
+            # Lane positions read this step (by the loop below or by the rule against
+            # overtaking on the right, for the neighbours), so that none is read twice.
+            positions: dict[str, float] = {}
             for vid in ids:
                 v = speeds[vid] = V.getSpeed(vid)
                 if see:
@@ -1283,15 +1294,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             drive = ctrl and driver.driving
             rows: list[tuple] = []   # one per driven vehicle, the request's columns
             names: list[str] = []
-            get_allowed, get_leader = V.getAllowedSpeed, V.getLeader
-            get_lane, get_pos = V.getLaneID, V.getLanePosition
             for vid in watched:
                 v = speeds[vid] if vid in speeds else V.getSpeed(vid)
                 lim = lim_of.get(vid) or vtype_params.get(type_of[vid])
                 accel, decel, edecel, mingap, tau, _ = lim
                 allowed = get_allowed(vid)
                 lead = get_leader(vid, LOOKAHEAD)
-                lane, pos = get_lane(vid), get_pos(vid)
+                lane, pos = get_lane(vid), positions.get(vid)
+                if pos is None:
+                    pos = positions[vid] = get_pos(vid)
                 n_lane = lanes.length(lane)
                 stop, tls, pass_d, pass_t = _stop_distance(
                     V, vid, v, lim, lane, pos, n_lane, committed, dt, has_tls, now,
@@ -1425,8 +1436,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         cap = min(cap, planned)
                 if keep_right is not None and v >= _NoOvertakingRight.CONGESTED:
                     cap = min(cap, keep_right.cap(vid, type_of[vid], lane, pos, n_lane,
-                                                  v, lim, dt, now, speeds, vtype_params,
-                                                  type_of))
+                                                  v, lim, dt, now, speeds, positions,
+                                                  vtype_params, type_of))
                 rows.append((idmap.get(vid), v, lv, sp, ll, has, max(cap, 1e-3), accel, decel,
                              edecel, mingap, tau, ldecel, stop, pass_d, pass_t))
                 names.append(vid)

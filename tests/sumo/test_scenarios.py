@@ -185,19 +185,24 @@ class Scenarios(unittest.TestCase):
             rule = sc._NoOvertakingRight(V, t.vehicletype, t.lane, t.edge)
             types = sc._Types(t.vehicletype)
             type_of = {v: V.getTypeID(v) for v in V.getIDList()}
-            compared = 0
-            for v in V.getIDList():
-                lane = V.getLaneID(v)
-                if not rule._has_left(lane):
-                    continue
-                got = rule._left_leaders(v, lane, V.getLanePosition(v), 1e9,
-                                         types.get(type_of[v]), 1.0, types, type_of)
-                want = list(V.getLeftLeaders(v))
-                self.assertEqual([n for n, _ in got], [n for n, _ in want], v)
-                for (_, a), (_, b) in zip(got, want):
-                    self.assertAlmostEqual(a, b, places=9)
-                compared += 1
-            self.assertGreater(compared, 400)
+            # The neighbours' positions read by the rule itself, and given as the step read
+            # them (a new `now` each, so that the lanes are read again).
+            every = {v: V.getLanePosition(v) for v in V.getIDList()}
+            for now, positions in ((1.0, {}), (2.0, every)):
+                compared = 0
+                for v in V.getIDList():
+                    lane = V.getLaneID(v)
+                    if not rule._has_left(lane):
+                        continue
+                    got = rule._left_leaders(v, lane, V.getLanePosition(v), 1e9,
+                                             types.get(type_of[v]), now, positions, types,
+                                             type_of)
+                    want = list(V.getLeftLeaders(v))
+                    self.assertEqual([n for n, _ in got], [n for n, _ in want], v)
+                    for (_, a), (_, b) in zip(got, want):
+                        self.assertAlmostEqual(a, b, places=9)
+                    compared += 1
+                self.assertGreater(compared, 400)
         finally:
             sumo.close()
 
