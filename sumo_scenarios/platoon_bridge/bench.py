@@ -3,6 +3,11 @@ the same scenario run by SUMO alone (its own IDM, ``simulationStep`` and nothing
 user compares with), measured in one run, with the breakdown of the co-simulated step: SUMO's
 step, reading SUMO, the gRPC call, applying the speeds (the ratio is what to compare).
 
+Beside them, the *floor*: the same scenario driven by the thinnest loop the two APIs allow (per
+vehicle ``getSpeed``, ``getLeader``, ``getAllowedSpeed`` and ``setSpeed``, one ``Step``; none of
+the bridge's checks or measurements), so that the bridge's own share is told apart from what any
+Python co-simulation through libsumo and gRPC pays on this machine.
+
 The scenario: N cars (the paper's IDM as vType) spread over the 6 lanes of a straight 12 km road,
 all inserted at t = 0 at 20 m/s with 30 m spacing; ``--steps`` steps of ``STEP_S`` (0.5 s) after ``--warmup``.
 """
@@ -61,6 +66,51 @@ def sumo_alone(cfg: Path, steps: int, use_traci: bool) -> list[float]:
     return out
 
 
+# The bench vType's values (see ``build``), sent by the floor loop as every vehicle's limits.
+_VTYPE = {"length": 4.7, "min_gap": 2.0, "accel": 1.4, "decel": 2.0, "tau": 1.5}
+_EMERGENCY_DECEL = 9.0  # SUMO's default for a passenger car
+
+
+def floor(cfg: Path, steps: int, session, use_traci: bool) -> list[float]:
+    """Per-step wall time of the thinnest drop-in loop on ``cfg`` (see the module doc): SUMO's
+    step, three getters per vehicle, one ``Step`` of ``session``, ``setSpeed`` per vehicle."""
+    sumo = Sumo(["-c", str(cfg)], use_traci=use_traci, base_flags=NEUTRAL_FLAGS)
+    V = sumo.t.vehicle
+    num: dict[str, int] = {}
+    out = []
+    length, gap = _VTYPE["length"], _VTYPE["min_gap"]
+    inf = float("inf")
+    try:
+        for _ in range(steps):
+            t0 = time.perf_counter()
+            sumo.step()
+            ids = V.getIDList()
+            for vid in ids:
+                if vid not in num:
+                    num[vid] = len(num) + 1
+                    V.setSpeedMode(vid, 0)
+            n = len(ids)
+            v = [V.getSpeed(x) for x in ids]
+            lead = [V.getLeader(x, scenario.LOOKAHEAD) for x in ids]
+            allowed = [V.getAllowedSpeed(x) for x in ids]
+            speed_of = dict(zip(ids, v))
+            has = [bool(ld and ld[0]) for ld in lead]
+            spacing = [ld[1] + gap + length if h else 0.0 for ld, h in zip(lead, has)]
+            lv = [speed_of.get(ld[0], vv) if h else vv for ld, h, vv in zip(lead, has, v)]
+            r = session.step([num[x] for x in ids], v, lv, spacing, [length] * n, has, drop_in={
+                "allowed_speed_mps": allowed, "max_accel_mps2": [_VTYPE["accel"]] * n,
+                "decel_mps2": [_VTYPE["decel"]] * n, "emergency_decel_mps2": [_EMERGENCY_DECEL] * n,
+                "min_gap_m": [gap] * n, "time_headway_s": [_VTYPE["tau"]] * n,
+                "leader_decel_mps2": [_VTYPE["decel"]] * n, "stop_distance_m": [inf] * n,
+                "pass_distance_m": [inf] * n, "pass_time_s": [inf] * n})
+            for x, vv, a in zip(ids, v, r.acceleration):
+                V.setSpeed(x, max(0.0, vv + a * STEP_S))
+            out.append(time.perf_counter() - t0)
+    finally:
+        sumo.close()
+    return out
+
+
 def _median(x: list[float]) -> float:
     x = sorted(x)
     return x[len(x) // 2] if x else 0.0
@@ -75,11 +125,15 @@ def run(sizes: list[int], steps: int, session_factory, use_traci: bool = False, 
             alone = sumo_alone(cfg, steps + warmup, use_traci)[warmup:]
             with session_factory() as s:
                 drv = scenario.run(cfg, s, ["car"], end, use_traci=use_traci, record=False)
+            with session_factory() as s:
+                thin = floor(cfg, steps + warmup, s, use_traci)[warmup:]
         d = drv.step_wall_s[warmup:]
         phases = drv.phase_s[warmup:]
-        med_a, med_d = _median(alone), _median(d)
+        med_a, med_d, med_f = _median(alone), _median(d), _median(thin)
         rows.append({"vehicles": n, "steps": len(d), "sumo_alone_step_ms": med_a * 1e3,
                      "driven_step_ms": med_d * 1e3, "ratio": med_d / med_a if med_a else None,
+                     "floor_step_ms": med_f * 1e3,
+                     "floor_ratio": med_f / med_a if med_a else None,
                      "sumo_step_ms": _median([p[0] for p in phases]) * 1e3,
                      "read_ms": _median([p[1] for p in phases]) * 1e3,
                      "grpc_ms": _median([p[2] for p in phases]) * 1e3,

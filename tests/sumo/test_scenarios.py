@@ -206,6 +206,26 @@ class Scenarios(unittest.TestCase):
         finally:
             sumo.close()
 
+    def test_bench_reports_every_part_of_the_step(self):
+        # `bench` as users run it (small, to be quick): a row per size, with SUMO alone, the
+        # co-simulated step and its parts, and the floor, all measured (times are never asserted).
+        out = tmpdir("bench")
+        p = run_bridge("bench", "--server", self.srv.address, "--vehicles", "12,30", "--steps",
+                       "8", "--out", str(out))
+        self.assertEqual(p.returncode, 0, p.stderr)
+        rows = json.loads((out / "bench.json").read_text())
+        self.assertEqual([r["vehicles"] for r in rows], [12, 30])
+        for r in rows:
+            self.assertEqual(r["steps"], 8)
+            for k in ("sumo_alone_step_ms", "driven_step_ms", "floor_step_ms", "sumo_step_ms",
+                      "read_ms", "grpc_ms", "apply_ms"):
+                self.assertGreater(r[k], 0.0, k)
+            self.assertAlmostEqual(r["ratio"], r["driven_step_ms"] / r["sumo_alone_step_ms"])
+            self.assertAlmostEqual(r["floor_ratio"],
+                                   r["floor_step_ms"] / r["sumo_alone_step_ms"])
+            self.assertEqual(r["collisions"], 0)
+        self.assertIn("floor", p.stdout)
+
     def test_merging_vehicles_get_room(self):
         # The lane drop: a third of the traffic must leave the ending lane. SUMO's lane-change
         # model asks the follower on the target lane to make room; for driven followers the
