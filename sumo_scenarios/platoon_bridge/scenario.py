@@ -1200,15 +1200,6 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             gone = list(S.getArrivedIDList()) + list(S.getStartingTeleportIDList())
             res.arrived += S.getArrivedNumber()
             res.teleports += S.getStartingTeleportNumber()
-            for vid in S.getEndingTeleportIDList():
-                if driver.driving and type_of.get(vid) in driven_types and vid not in ctrl_set:
-                    V.setSpeedMode(vid, 0)
-                    ctrl.append(vid)
-                    ctrl_set.add(vid)
-                    stops_of.depart(vid)
-                if type_of.get(vid) in observed and vid not in watched_set:
-                    watched.append(vid)
-                    watched_set.add(vid)
             for vid in gone:
                 route.forget(vid)
                 if row is not None:
@@ -1234,6 +1225,20 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 ctrl = [v for v in ctrl if v in ctrl_set]
             if len(watched) != len(watched_set):
                 watched = [v for v in watched if v in watched_set]
+            # Back from a teleport (after the removals above: a teleport often starts and ends
+            # in the same step — a collision's, or a jam's onto a free next edge — and the
+            # vehicle must then be driven again, with fresh state, not left at its last
+            # setSpeed under speed mode 0).
+            teleported = S.getEndingTeleportIDList()
+            for vid in teleported:
+                if driver.driving and type_of.get(vid) in driven_types and vid not in ctrl_set:
+                    V.setSpeedMode(vid, 0)
+                    ctrl.append(vid)
+                    ctrl_set.add(vid)
+                    stops_of.depart(vid)
+                if type_of.get(vid) in observed and vid not in watched_set:
+                    watched.append(vid)
+                    watched_set.add(vid)
             for c in S.getCollisions():
                 key = (c.collider, c.victim)
                 if key not in seen_collisions:
@@ -1314,7 +1319,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                                               lim, now, dt))
                 res.observed_steps += 1
                 over = v - allowed
-                if over > SPEED_TOLERANCE:
+                # (Not in the step a teleport put it back: SUMO sets that speed, the lane's
+                # limit, whatever the vehicle's speed factor; measured in both kinds of run.)
+                if over > SPEED_TOLERANCE and not (teleported and vid in teleported):
                     res.speed_violations += 1
                     if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
                         log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "

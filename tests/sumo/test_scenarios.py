@@ -442,6 +442,46 @@ class Scenarios(unittest.TestCase):
         self.assertGreater(s["driven_vehicles"], 200)
         self.assertEqual(s["red_light_violations"], 0, s["red_light_events"])
 
+    def test_vehicles_are_driven_again_after_a_teleport(self):
+        # A light red for 300 s and SUMO's time-to-teleport of 10 s: each of the two driven cars
+        # waiting at it is teleported onto the next edge, in one step (the teleport starts and
+        # ends together, as after a collision). Before, the bridge dropped such a vehicle and
+        # never took it back: it kept its last setSpeed (0, at the light) under speed mode 0,
+        # stood on the free edge and was teleported a second time (4 teleports; in a generated
+        # grid one drove 100 s at a constant 7 m/s and ran into a queue).
+        d = tmpdir("teleport")
+        (d / "n.nod.xml").write_text(
+            '<nodes><node id="a" x="0" y="0"/><node id="b" x="300" y="0" type="traffic_light"/>'
+            '<node id="c" x="800" y="0"/></nodes>')
+        (d / "n.edg.xml").write_text(
+            '<edges><edge id="ab" from="a" to="b" numLanes="1" speed="15"/>'
+            '<edge id="bc" from="b" to="c" numLanes="1" speed="15"/></edges>')
+        p = subprocess.run(["netconvert", "-n", "n.nod.xml", "-e", "n.edg.xml", "-o", "net.net.xml",
+                            "--no-warnings"], cwd=d, capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "tls.add.xml").write_text(
+            '<additional><tlLogic id="b" type="static" programID="red" offset="0">'
+            '<phase duration="300" state="r"/><phase duration="30" state="G"/></tlLogic>'
+            '</additional>')
+        (d / "r.rou.xml").write_text(
+            '<routes><vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5">'
+            '<param key="platoon.driven" value="true"/></vType><route id="r" edges="ab bc"/>'
+            '<vehicle id="v0" type="car" route="r" depart="0" departSpeed="10"/>'
+            '<vehicle id="v1" type="car" route="r" depart="3" departSpeed="10"/></routes>')
+        (d / "run.sumocfg").write_text(
+            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
+            '<additional-files value="tls.add.xml"/></input><time><begin value="0"/>'
+            '<end value="120"/><step-length value="0.5"/></time>'
+            '<processing><time-to-teleport value="10"/></processing></configuration>')
+        learned = self.run_scenario(str(d / "run.sumocfg"), "--fail-on", "collision,speed-limit")
+        sumo = self.run_scenario(str(d / "run.sumocfg"), "--sumo-only")
+        self.assertEqual(sumo["teleports"], 2)
+        self.assertEqual(learned["teleports"], 2)
+        self.assertEqual(learned["arrived"], 2)
+        self.assertEqual(learned["driven_vehicles"], 2)
+        # Driven on the free edge after the teleport: near the allowed speed, as SUMO's are.
+        self.assertGreater(learned["free_flow_speed_mps"], 0.9 * sumo["free_flow_speed_mps"])
+
     def test_any_step_length(self):
         for config in ("ring_dt01", "ring_dt1"):
             s = self.run_scenario(config, "--end", "120", "--fail-on", "collision,min-gap")
