@@ -8,7 +8,8 @@ vehicle ``getSpeed``, ``getLeader``, ``getAllowedSpeed`` and ``setSpeed``, one `
 the bridge's checks or measurements), so that the bridge's own share is told apart from what any
 Python co-simulation through libsumo and gRPC pays on this machine.
 
-The scenario: N cars (the paper's IDM as vType) spread over the 6 lanes of a straight 12 km road,
+The scenario: N cars (the paper's IDM as vType) spread over the 6 lanes of a straight road (12 km,
+longer for more than 2000 cars),
 all inserted at t = 0 at 20 m/s with 30 m spacing; ``--steps`` steps of ``STEP_S`` (0.5 s) after ``--warmup``.
 """
 
@@ -28,7 +29,11 @@ STEP_S = 0.5  # the bench scenario's step length (the shipped model's dt: one de
 
 
 def build(tmp: Path, n: int, steps: int) -> Path:
-    (tmp / "b.nod.xml").write_text('<nodes><node id="a" x="0" y="0"/><node id="b" x="12000" y="0"/></nodes>')
+    per_lane = (n + LANES - 1) // LANES
+    # 12 km, or longer where the cars need more than 10 km of it at 30 m spacing (5000 cars:
+    # 25 km), so that every car is inserted where it is asked to be.
+    length = max(12000, per_lane * 30 + 2000)
+    (tmp / "b.nod.xml").write_text(f'<nodes><node id="a" x="0" y="0"/><node id="b" x="{length}" y="0"/></nodes>')
     (tmp / "b.edg.xml").write_text(f'<edges><edge id="road" from="a" to="b" numLanes="{LANES}" speed="30"/></edges>')
     subprocess.run(["netconvert", "--no-turnarounds", "--xml-validation", "never", "-n", "b.nod.xml",
                     "-e", "b.edg.xml", "-o", "b.net.xml", "--no-warnings"], cwd=tmp, check=True,
@@ -37,7 +42,6 @@ def build(tmp: Path, n: int, steps: int) -> Path:
              '<vType id="car" length="4.7" minGap="2.0" carFollowModel="IDM" accel="1.4" decel="2.0" '
              f'tau="1.5" delta="4" stepping="{STEP_S}" speedDev="0" maxSpeed="30"/>',
              '<route id="r" edges="road"/>']
-    per_lane = (n + LANES - 1) // LANES
     for k in range(n):
         lane, slot = k % LANES, k // LANES
         pos = 10.0 + (per_lane - 1 - slot) * 30.0
@@ -95,7 +99,8 @@ def floor(cfg: Path, steps: int, session, use_traci: bool) -> list[float]:
             allowed = [V.getAllowedSpeed(x) for x in ids]
             speed_of = dict(zip(ids, v))
             has = [bool(ld and ld[0]) for ld in lead]
-            spacing = [ld[1] + gap + length if h else 0.0 for ld, h in zip(lead, has)]
+            # (Overlaps sent as 0, as the bridge does.)
+            spacing = [max(0.0, ld[1] + gap + length) if h else 0.0 for ld, h in zip(lead, has)]
             lv = [speed_of.get(ld[0], vv) if h else vv for ld, h, vv in zip(lead, has, v)]
             r = session.step([num[x] for x in ids], v, lv, spacing, [length] * n, has, drop_in={
                 "allowed_speed_mps": allowed, "max_accel_mps2": [_VTYPE["accel"]] * n,
