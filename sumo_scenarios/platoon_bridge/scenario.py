@@ -1346,10 +1346,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 if prev_tls is not None and prev_tls[2] < LOOKAHEAD and (
                         tls is None or tls[0] != prev_tls[0] or tls[2] > prev_tls[2] + 1e-6):
                     # It passed the stop line during the step just simulated, under the state
-                    # the light had in that step (SUMO switches lights before moving vehicles).
+                    # the light had in that step (SUMO switches lights before moving vehicles)
+                    # — if the line was within the step's travel: a lane change or a new route
+                    # far from the line also changes the next light (on a generated spider
+                    # network 8 "passes" 100 m and more before a red, SUMO's own cars alike).
                     state = TL.getRedYellowGreenState(prev_tls[0])
                     k = prev_tls[1]
-                    if 0 <= k < len(state) and state[k] in RED:
+                    reach = max(prev_v or 0.0, v) * dt + 0.5
+                    if prev_tls[2] <= reach and 0 <= k < len(state) and state[k] in RED:
                         ev = {"t_s": now, "vehicle": vid, "tls": prev_tls[0], "link": k}
                         res.red_light_violations.append(ev)
                         log(f"red light passed at t={now:g} s: {vid} at {prev_tls[0]} link {k}")

@@ -482,6 +482,65 @@ class Scenarios(unittest.TestCase):
         # Driven on the free edge after the teleport: near the allowed speed, as SUMO's are.
         self.assertGreater(learned["free_flow_speed_mps"], 0.9 * sumo["free_flow_speed_mps"])
 
+    def test_red_light_passes_are_counted_only_at_the_line(self):
+        # Counted: cars whose junction model runs reds (jmDriveAfterRedTime) cross a light red
+        # from t = 0, SUMO's own model driving.
+        d = tmpdir("red-runners")
+        (d / "n.nod.xml").write_text(
+            '<nodes><node id="a" x="0" y="0"/><node id="b" x="300" y="0" type="traffic_light"/>'
+            '<node id="c" x="800" y="0"/></nodes>')
+        (d / "n.edg.xml").write_text(
+            '<edges><edge id="ab" from="a" to="b" numLanes="1" speed="15"/>'
+            '<edge id="bc" from="b" to="c" numLanes="1" speed="15"/></edges>')
+        p = subprocess.run(["netconvert", "-n", "n.nod.xml", "-e", "n.edg.xml", "-o", "net.net.xml",
+                            "--no-warnings"], cwd=d, capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "tls.add.xml").write_text(
+            '<additional><tlLogic id="b" type="static" programID="red" offset="0">'
+            '<phase duration="300" state="r"/><phase duration="30" state="G"/></tlLogic>'
+            '</additional>')
+        (d / "r.rou.xml").write_text(
+            '<routes><vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" '
+            'jmDriveAfterRedTime="1000"><param key="platoon.driven" value="true"/></vType>'
+            '<route id="r" edges="ab bc"/>'
+            '<vehicle id="v0" type="car" route="r" depart="0" departSpeed="10"/>'
+            '<vehicle id="v1" type="car" route="r" depart="3" departSpeed="10"/></routes>')
+        (d / "run.sumocfg").write_text(
+            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
+            '<additional-files value="tls.add.xml"/></input><time><begin value="0"/>'
+            '<end value="60"/><step-length value="0.5"/></time></configuration>')
+        s = self.run_scenario(str(d / "run.sumocfg"), "--sumo-only")
+        self.assertEqual([(e["vehicle"], e["tls"], e["link"]) for e in s["red_light_events"]],
+                         [("v0", "b", 0), ("v1", "b", 0)])
+        # Not counted: the next light changing far from its line. On netgenerate's spider
+        # network a lane change just after a junction changes the next light seen 100 m and
+        # more ahead; that was counted as a pass whenever the old one showed red (2 in the first
+        # 60 s here, 8 in 500 s, SUMO's own cars and the learned ones alike).
+        d = tmpdir("spider")
+        net = d / "net.net.xml"
+        p = subprocess.run(["netgenerate", "--spider", "--spider.arm-number", "5",
+                            "--spider.circle-number", "3", "--spider.space-radius", "120",
+                            "--default.lanenumber", "2", "--default-junction-type",
+                            "traffic_light", "--no-turnarounds", "-o", str(net), "--no-warnings"],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "types.add.xml").write_text(DEFAULT_CARS_AND_TRUCKS)
+        p = subprocess.run([sys.executable, str(TOOLS / "randomTrips.py"), "-n", str(net), "-o",
+                            str(d / "trips.xml"), "-p", "1.5", "-e", "400", "--seed", "11",
+                            "--fringe-factor", "5", "--additional-file", str(d / "types.add.xml"),
+                            "--trip-attributes",
+                            'type="mix" departLane="best" departSpeed="max"'],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "run.sumocfg").write_text(f"""<configuration>
+    <input><net-file value="{net}"/><route-files value="trips.xml"/>
+        <additional-files value="types.add.xml"/></input>
+    <time><begin value="0"/><end value="300"/><step-length value="0.2"/></time>
+</configuration>""")
+        s = self.run_scenario(str(d / "run.sumocfg"), "--sumo-only")
+        self.assertGreater(s["observed_vehicle_steps"], 10_000)
+        self.assertEqual(s["red_light_violations"], 0, s["red_light_events"])
+
     def test_any_step_length(self):
         for config in ("ring_dt01", "ring_dt1"):
             s = self.run_scenario(config, "--end", "120", "--fail-on", "collision,min-gap")
