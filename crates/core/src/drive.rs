@@ -395,6 +395,21 @@ pub fn safe_speed(obstacle: &Obstacle, own_decel: f64, min_gap: f64, dt: f64) ->
     (-(b * dt) + ((b * dt).powi(2) + 8.0 * b * room).sqrt()) / 2.0
 }
 
+/// The largest speed v' for the next step after which the bumper gap is still ≥ `min_gap` at
+/// the end of that step, the obstacle braking at its `decel` during it: gap − v'·dt +
+/// max(0, v_obstacle − decel·dt)·dt ≥ min_gap (Euler: each moves at its next speed).
+///
+/// [`safe_speed`] keeps `min_gap` where both have stopped; with a moving obstacle it counts the
+/// obstacle's braking distance as room, so the gap may pass below `min_gap` on the way and widen
+/// again. SUMO counts any step that ends below minGap as a collision for vTypes whose
+/// collisionMinGapFactor is 1 (Krauss among them): a driven bus (minGap 3 m) 3.09 m behind a
+/// braking car ended a step at 2.9989 m on a generated spider network. Below 0 when the gap is
+/// already short of `min_gap` by more than the obstacle moves in a step.
+pub fn next_step_speed(obstacle: &Obstacle, min_gap: f64, dt: f64) -> f64 {
+    let obstacle_next = (obstacle.speed - obstacle.decel.max(0.0) * dt).max(0.0);
+    (obstacle.gap - min_gap) / dt + obstacle_next
+}
+
 /// The fallback model: IDM with the vehicle's own parameters (see the module documentation).
 /// `input` is what [`Situation::model_input`] shows; without an obstacle only the free-road term.
 pub fn fallback_accel(input: &FollowerInput, has_obstacle: bool, limits: &VehicleLimits) -> f64 {
@@ -512,7 +527,9 @@ pub fn decide(
         // made brake at 9 m/s²). Measured on the shipped on-ramp, lane drops and speed zone
         // over 3 seeds each: 0 brakings beyond decel (SUMO's own cars: 0–760 per run), no more
         // teleports than SUMO's, mean speed 0.87–1.02 of SUMO's.
-        let v_comfortable = safe_speed(o, decel, lim.min_gap.get(), dt);
+        // (And no step that ends inside min_gap, reached at no more than decel either.)
+        let v_comfortable = safe_speed(o, decel, lim.min_gap.get(), dt)
+            .min(next_step_speed(o, lim.min_gap.get(), dt).max(0.0));
         // Braking harder stops at least as soon (the larger discretisation margin of the harder
         // braking must not make it the stricter one near standstill).
         let v_hard = safe_speed(o, reserve_decel, lim.min_gap.get(), dt).max(v_comfortable);
@@ -644,6 +661,57 @@ mod tests {
             hardest >= -2.0 - 1e-9,
             "started far enough away to stop at decel: {hardest}"
         );
+    }
+
+    /// Behind a leader braking gently, the gap never ends a step below min_gap on the way, not
+    /// only once both have stopped (the generated spider network's bus behind a braking car:
+    /// 3.09 m at 4.77 against 4.32 m/s, minGap 3 m, dt 0.2 s).
+    #[test]
+    fn no_step_ends_inside_min_gap_behind_a_braking_leader() {
+        let dt = 0.2;
+        let mut limits = VehicleLimits::PAPER_CAR;
+        (limits.decel, limits.emergency_decel, limits.min_gap) = (
+            MetresPerSecondSquared(4.0),
+            MetresPerSecondSquared(7.0),
+            Metres(3.0),
+        );
+        let (mut x, mut v) = (0.0, 5.273536);
+        let (mut xl, mut vl) = (3.174635 + 4.8, 4.665916);
+        for _ in 0..40 {
+            let s = Situation {
+                input: FollowerInput {
+                    speed: MetresPerSecond(v),
+                    leader_speed: MetresPerSecond(vl),
+                    spacing: Metres(xl - x),
+                    leader_length: Metres(4.8),
+                },
+                has_leader: true,
+                leader_decel: MetresPerSecondSquared(3.0),
+                stop_distance: None,
+                pass_by: None,
+                limits,
+            };
+            // The model asks to keep its speed; the leader brakes at 2.25 m/s², below its decel.
+            let dec = decide(0.0, &s, None, Seconds(dt));
+            assert!(
+                dec.accel.get() >= -4.0 - 1e-9,
+                "no harder than decel: {}",
+                dec.accel.get()
+            );
+            v = (v + dec.accel.get() * dt).max(0.0);
+            vl = (vl - 2.25 * dt).max(0.0);
+            x += v * dt;
+            xl += vl * dt;
+            assert!(xl - 4.8 - x >= 3.0 - 1e-9, "gap {}", xl - 4.8 - x);
+        }
+        let o = Obstacle {
+            gap: 3.0855,
+            speed: 4.3209,
+            decel: 3.0,
+        };
+        // The stop condition alone allowed 4.303 m/s there (2.9989 m after the step).
+        assert!(safe_speed(&o, 4.0, 3.0, dt) > 4.3);
+        assert!((next_step_speed(&o, 3.0, dt) - (0.0855 / dt + 4.3209 - 0.6)).abs() < 1e-12);
     }
 
     /// A cut-in at a short gap: braking beyond decel, bounded by the emergency decel, flagged.
