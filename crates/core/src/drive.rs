@@ -24,11 +24,12 @@
 //! 4. **Safe speed** ([`safe_speed`]): the next speed is capped so that the vehicle can still stop
 //!    behind its obstacle — the leader, braking at its own decel, or a standing stop point (a red
 //!    light's stop line, the end of a lane it may not leave) — keeping `min_gap`; Krauss' and
-//!    Gipps' condition, written for Euler steps of dt. Above the speed from which it could stop
-//!    braking at its comfortable decel, the vehicle slows at decel; it brakes harder (up to the
-//!    emergency deceleration, what SUMO does) only where braking at decel would leave it unable
-//!    to stop braking at the mean of decel and emergency decel (half the emergency capacity
-//!    kept in reserve).
+//!    Gipps' condition, written for Euler steps of dt — and so that no step ends with the gap
+//!    below `min_gap` on the way either ([`next_step_speed`]). Above the speed from which it
+//!    could stop braking at its comfortable decel, the vehicle slows at decel; it brakes harder
+//!    (up to the emergency deceleration, what SUMO does) only where braking at decel would leave
+//!    it unable to stop braking at the mean of decel and emergency decel (half the emergency
+//!    capacity kept in reserve).
 //! 5. **Yellow commitment** ([`Situation::pass_by`]): a vehicle that could not stop for a yellow
 //!    light at its decel is committed to cross (SUMO's rule); it then accelerates at least
 //!    enough to cross the line before red ([`clearing_accel`]), within accel, below the allowed
