@@ -250,6 +250,17 @@ class Scenarios(unittest.TestCase):
         (net.parent / "types.add.xml").write_text(DEFAULT_CARS_AND_TRUCKS)
         return net
 
+    def mixed_trips(self, net: Path, d: Path, period: str, seed: str) -> None:
+        """randomTrips' traffic on ``net`` into ``d``/trips.xml: one vehicle every ``period`` s
+        for 400 s of the DEFAULT_CARS_AND_TRUCKS mix (``d``/types.add.xml), from the fringe."""
+        p = subprocess.run([sys.executable, str(TOOLS / "randomTrips.py"), "-n", str(net), "-o",
+                            str(d / "trips.xml"), "-p", period, "-e", "400", "--seed", seed,
+                            "--fringe-factor", "5", "--additional-file", str(d / "types.add.xml"),
+                            "--trip-attributes",
+                            'type="mix" departLane="best" departSpeed="max"'],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+
     def test_generated_grid_with_lights_and_trucks(self):
         # A road network nobody tuned for: netgenerate's 4x4 grid of signalised junctions (2
         # lanes, 300 m blocks), randomTrips' traffic (fixed seed) of SUMO-default Krauss cars
@@ -257,13 +268,7 @@ class Scenarios(unittest.TestCase):
         # minGap as a collision: before the safe speed kept minGap exactly, this run had 105.
         d = tmpdir("grid")
         net = self.generated_grid(d / "grid.net.xml", 4, 300, 2)
-        p = subprocess.run([sys.executable, str(TOOLS / "randomTrips.py"), "-n", str(net), "-o",
-                            str(d / "trips.xml"), "-p", "1.2", "-e", "400", "--seed", "3",
-                            "--fringe-factor", "5", "--additional-file", str(d / "types.add.xml"),
-                            "--trip-attributes",
-                            'type="mix" departLane="best" departSpeed="max"'],
-                           capture_output=True, text=True)
-        self.assertEqual(p.returncode, 0, p.stderr)
+        self.mixed_trips(net, d, "1.2", "3")
         (d / "grid.sumocfg").write_text(f"""<configuration>
     <input><net-file value="{net}"/><route-files value="trips.xml"/>
         <additional-files value="types.add.xml"/></input>
@@ -442,14 +447,11 @@ class Scenarios(unittest.TestCase):
         self.assertGreater(s["driven_vehicles"], 200)
         self.assertEqual(s["red_light_violations"], 0, s["red_light_events"])
 
-    def test_vehicles_are_driven_again_after_a_teleport(self):
-        # A light red for 300 s and SUMO's time-to-teleport of 10 s: each of the two driven cars
-        # waiting at it is teleported onto the next edge, in one step (the teleport starts and
-        # ends together, as after a collision). Before, the bridge dropped such a vehicle and
-        # never took it back: it kept its last setSpeed (0, at the light) under speed mode 0,
-        # stood on the free edge and was teleported a second time (4 teleports; in a generated
-        # grid one drove 100 s at a constant 7 m/s and ran into a queue).
-        d = tmpdir("teleport")
+    def red_light_road(self, name: str, car_attrs: str = "", processing: str = "") -> Path:
+        """A 300 m road to a light red for its first 300 s, 500 m beyond; two driven cars
+        (``car_attrs`` added to their vType) inserted at 10 m/s at t = 0 and 3 s; 120 s at
+        0.5 s steps. Returns the .sumocfg."""
+        d = tmpdir(name)
         (d / "n.nod.xml").write_text(
             '<nodes><node id="a" x="0" y="0"/><node id="b" x="300" y="0" type="traffic_light"/>'
             '<node id="c" x="800" y="0"/></nodes>')
@@ -464,17 +466,28 @@ class Scenarios(unittest.TestCase):
             '<phase duration="300" state="r"/><phase duration="30" state="G"/></tlLogic>'
             '</additional>')
         (d / "r.rou.xml").write_text(
-            '<routes><vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5">'
-            '<param key="platoon.driven" value="true"/></vType><route id="r" edges="ab bc"/>'
+            f'<routes><vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" '
+            f'{car_attrs}><param key="platoon.driven" value="true"/></vType>'
+            '<route id="r" edges="ab bc"/>'
             '<vehicle id="v0" type="car" route="r" depart="0" departSpeed="10"/>'
             '<vehicle id="v1" type="car" route="r" depart="3" departSpeed="10"/></routes>')
         (d / "run.sumocfg").write_text(
             '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
             '<additional-files value="tls.add.xml"/></input><time><begin value="0"/>'
-            '<end value="120"/><step-length value="0.5"/></time>'
-            '<processing><time-to-teleport value="10"/></processing></configuration>')
-        learned = self.run_scenario(str(d / "run.sumocfg"), "--fail-on", "collision,speed-limit")
-        sumo = self.run_scenario(str(d / "run.sumocfg"), "--sumo-only")
+            f'<end value="120"/><step-length value="0.5"/></time>{processing}</configuration>')
+        return d / "run.sumocfg"
+
+    def test_vehicles_are_driven_again_after_a_teleport(self):
+        # A light red for 300 s and SUMO's time-to-teleport of 10 s: each of the two driven cars
+        # waiting at it is teleported onto the next edge, in one step (the teleport starts and
+        # ends together, as after a collision). Before, the bridge dropped such a vehicle and
+        # never took it back: it kept its last setSpeed (0, at the light) under speed mode 0,
+        # stood on the free edge and was teleported a second time (4 teleports; in a generated
+        # grid one drove 100 s at a constant 7 m/s and ran into a queue).
+        cfg = self.red_light_road(
+            "teleport", processing="<processing><time-to-teleport value=\"10\"/></processing>")
+        learned = self.run_scenario(str(cfg), "--fail-on", "collision,speed-limit")
+        sumo = self.run_scenario(str(cfg), "--sumo-only")
         self.assertEqual(sumo["teleports"], 2)
         self.assertEqual(learned["teleports"], 2)
         self.assertEqual(learned["arrived"], 2)
@@ -485,31 +498,8 @@ class Scenarios(unittest.TestCase):
     def test_red_light_passes_are_counted_only_at_the_line(self):
         # Counted: cars whose junction model runs reds (jmDriveAfterRedTime) cross a light red
         # from t = 0, SUMO's own model driving.
-        d = tmpdir("red-runners")
-        (d / "n.nod.xml").write_text(
-            '<nodes><node id="a" x="0" y="0"/><node id="b" x="300" y="0" type="traffic_light"/>'
-            '<node id="c" x="800" y="0"/></nodes>')
-        (d / "n.edg.xml").write_text(
-            '<edges><edge id="ab" from="a" to="b" numLanes="1" speed="15"/>'
-            '<edge id="bc" from="b" to="c" numLanes="1" speed="15"/></edges>')
-        p = subprocess.run(["netconvert", "-n", "n.nod.xml", "-e", "n.edg.xml", "-o", "net.net.xml",
-                            "--no-warnings"], cwd=d, capture_output=True, text=True)
-        self.assertEqual(p.returncode, 0, p.stderr)
-        (d / "tls.add.xml").write_text(
-            '<additional><tlLogic id="b" type="static" programID="red" offset="0">'
-            '<phase duration="300" state="r"/><phase duration="30" state="G"/></tlLogic>'
-            '</additional>')
-        (d / "r.rou.xml").write_text(
-            '<routes><vType id="car" length="4.5" minGap="2.5" accel="2.6" decel="4.5" '
-            'jmDriveAfterRedTime="1000"><param key="platoon.driven" value="true"/></vType>'
-            '<route id="r" edges="ab bc"/>'
-            '<vehicle id="v0" type="car" route="r" depart="0" departSpeed="10"/>'
-            '<vehicle id="v1" type="car" route="r" depart="3" departSpeed="10"/></routes>')
-        (d / "run.sumocfg").write_text(
-            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
-            '<additional-files value="tls.add.xml"/></input><time><begin value="0"/>'
-            '<end value="60"/><step-length value="0.5"/></time></configuration>')
-        s = self.run_scenario(str(d / "run.sumocfg"), "--sumo-only")
+        cfg = self.red_light_road("red-runners", car_attrs='jmDriveAfterRedTime="1000"')
+        s = self.run_scenario(str(cfg), "--sumo-only")
         self.assertEqual([(e["vehicle"], e["tls"], e["link"]) for e in s["red_light_events"]],
                          [("v0", "b", 0), ("v1", "b", 0)])
         # Not counted: the next light changing far from its line. On netgenerate's spider
@@ -525,13 +515,7 @@ class Scenarios(unittest.TestCase):
                            capture_output=True, text=True)
         self.assertEqual(p.returncode, 0, p.stderr)
         (d / "types.add.xml").write_text(DEFAULT_CARS_AND_TRUCKS)
-        p = subprocess.run([sys.executable, str(TOOLS / "randomTrips.py"), "-n", str(net), "-o",
-                            str(d / "trips.xml"), "-p", "1.5", "-e", "400", "--seed", "11",
-                            "--fringe-factor", "5", "--additional-file", str(d / "types.add.xml"),
-                            "--trip-attributes",
-                            'type="mix" departLane="best" departSpeed="max"'],
-                           capture_output=True, text=True)
-        self.assertEqual(p.returncode, 0, p.stderr)
+        self.mixed_trips(net, d, "1.5", "11")
         (d / "run.sumocfg").write_text(f"""<configuration>
     <input><net-file value="{net}"/><route-files value="trips.xml"/>
         <additional-files value="types.add.xml"/></input>
