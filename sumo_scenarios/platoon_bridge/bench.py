@@ -25,6 +25,10 @@ from . import scenario
 from .sim import NEUTRAL_FLAGS, Sumo
 
 LANES = 6
+# The bench vType (the paper's IDM car; emergencyDecel SUMO's default), written by ``build`` and
+# sent by the floor loop as every vehicle's limits.
+_VTYPE = {"length": 4.7, "min_gap": 2.0, "accel": 1.4, "decel": 2.0, "emergency_decel": 9.0,
+          "tau": 1.5}
 STEP_S = 0.5  # the bench scenario's step length (the shipped model's dt: one decision per step)
 
 
@@ -38,9 +42,11 @@ def build(tmp: Path, n: int, steps: int) -> Path:
     subprocess.run(["netconvert", "--no-turnarounds", "--xml-validation", "never", "-n", "b.nod.xml",
                     "-e", "b.edg.xml", "-o", "b.net.xml", "--no-warnings"], cwd=tmp, check=True,
                    capture_output=True)
+    t = _VTYPE
     lines = ['<routes>',
-             '<vType id="car" length="4.7" minGap="2.0" carFollowModel="IDM" accel="1.4" decel="2.0" '
-             f'tau="1.5" delta="4" stepping="{STEP_S}" speedDev="0" maxSpeed="30"/>',
+             f'<vType id="car" length="{t["length"]}" minGap="{t["min_gap"]}" carFollowModel="IDM" '
+             f'accel="{t["accel"]}" decel="{t["decel"]}" emergencyDecel="{t["emergency_decel"]}" '
+             f'tau="{t["tau"]}" delta="4" stepping="{STEP_S}" speedDev="0" maxSpeed="30"/>',
              '<route id="r" edges="road"/>']
     for k in range(n):
         lane, slot = k % LANES, k // LANES
@@ -68,11 +74,6 @@ def sumo_alone(cfg: Path, steps: int, use_traci: bool) -> list[float]:
     finally:
         sumo.close()
     return out
-
-
-# The bench vType's values (see ``build``), sent by the floor loop as every vehicle's limits.
-_VTYPE = {"length": 4.7, "min_gap": 2.0, "accel": 1.4, "decel": 2.0, "tau": 1.5}
-_EMERGENCY_DECEL = 9.0  # SUMO's default for a passenger car
 
 
 def floor(cfg: Path, steps: int, session, use_traci: bool) -> list[float]:
@@ -104,7 +105,8 @@ def floor(cfg: Path, steps: int, session, use_traci: bool) -> list[float]:
             lv = [speed_of.get(ld[0], vv) if h else vv for ld, h, vv in zip(lead, has, v)]
             r = session.step([num[x] for x in ids], v, lv, spacing, [length] * n, has, drop_in={
                 "allowed_speed_mps": allowed, "max_accel_mps2": [_VTYPE["accel"]] * n,
-                "decel_mps2": [_VTYPE["decel"]] * n, "emergency_decel_mps2": [_EMERGENCY_DECEL] * n,
+                "decel_mps2": [_VTYPE["decel"]] * n,
+                "emergency_decel_mps2": [_VTYPE["emergency_decel"]] * n,
                 "min_gap_m": [gap] * n, "time_headway_s": [_VTYPE["tau"]] * n,
                 "leader_decel_mps2": [_VTYPE["decel"]] * n, "stop_distance_m": [inf] * n,
                 "pass_distance_m": [inf] * n, "pass_time_s": [inf] * n})

@@ -1229,7 +1229,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             # in the same step — a collision's, or a jam's onto a free next edge — and the
             # vehicle must then be driven again, with fresh state, not left at its last
             # setSpeed under speed mode 0).
-            teleported = S.getEndingTeleportIDList()
+            teleported = set(S.getEndingTeleportIDList())
             for vid in teleported:
                 if driver.driving and type_of.get(vid) in driven_types and vid not in ctrl_set:
                     V.setSpeedMode(vid, 0)
@@ -1321,7 +1321,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 over = v - allowed
                 # (Not in the step a teleport put it back: SUMO sets that speed, the lane's
                 # limit, whatever the vehicle's speed factor; measured in both kinds of run.)
-                if over > SPEED_TOLERANCE and not (teleported and vid in teleported):
+                if over > SPEED_TOLERANCE and vid not in teleported:
                     res.speed_violations += 1
                     if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
                         log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "
@@ -1350,10 +1350,10 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     # — if the line was within the step's travel: a lane change or a new route
                     # far from the line also changes the next light (on a generated spider
                     # network 8 "passes" 100 m and more before a red, SUMO's own cars alike).
-                    state = TL.getRedYellowGreenState(prev_tls[0])
                     k = prev_tls[1]
                     reach = max(prev_v or 0.0, v) * dt + 0.5
-                    if prev_tls[2] <= reach and 0 <= k < len(state) and state[k] in RED:
+                    state = TL.getRedYellowGreenState(prev_tls[0]) if prev_tls[2] <= reach else ""
+                    if 0 <= k < len(state) and state[k] in RED:
                         ev = {"t_s": now, "vehicle": vid, "tls": prev_tls[0], "link": k}
                         res.red_light_violations.append(ev)
                         log(f"red light passed at t={now:g} s: {vid} at {prev_tls[0]} link {k}")

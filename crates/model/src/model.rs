@@ -59,8 +59,8 @@ impl Kernel {
 /// `2 · PARALLEL_MIN_CHUNK` = 1024 vehicles.
 ///
 /// Why 512: measured on this project's 2-vCPU AMD EPYC VM (`platoon bench inference --ns
-/// 256,512,1000,4096,10000`: helper threads from one pool, 8 chunks
-/// per thread), two threads gave 0.93× at 256, 1.07–1.12× at 512, 1.44–1.50× at 1000,
+/// 256,512,1000,4096,10000`: helper threads from one pool, 8 chunks per thread), two threads
+/// gave 0.93× at 256, 1.07–1.12× at 512, 1.44–1.50× at 1000,
 /// 1.5–1.55× at 4096 and 1.57–1.66× at 10 000 vehicles, one thread's time over two's. Less than
 /// 2× because the VM's two vCPUs share one core's vector units: a pure in-L1 FMA loop ran 0.77×
 /// as fast on two threads as on one, and two single-thread `bench inference` processes side by
@@ -287,12 +287,14 @@ impl LstmModel {
         let chunk = n
             .div_ceil(threads * CHUNKS_PER_THREAD)
             .next_multiple_of(LANES);
-        let pool = helpers();
-        if threads == 1 || chunk >= n || pool.is_none() {
-            // (No helper thread could be started: this thread steps the whole batch.)
-            f(inputs, state, accel);
-            return;
-        }
+        // (Without a helper pool, none could be started: this thread steps the whole batch.)
+        let pool = match helpers() {
+            Some(pool) if threads > 1 && chunk < n => pool,
+            _ => {
+                f(inputs, state, accel);
+                return;
+            }
+        };
         let s = self.state_len;
         // The chunks as work items that whichever thread is free takes next: a helper that
         // starts late (a vCPU waking up) leaves more of them to this thread.
@@ -312,14 +314,12 @@ impl LstmModel {
                 }
             }
         };
-        if let Some(pool) = pool {
-            pool.in_place_scope(|scope| {
-                for _ in 1..threads.min(items.len()) {
-                    scope.spawn(|_| work());
-                }
-                work();
-            });
-        }
+        pool.in_place_scope(|scope| {
+            for _ in 1..threads.min(items.len()) {
+                scope.spawn(|_| work());
+            }
+            work();
+        });
     }
 
     /// The reference step: the definition written as plain loops over the unpacked weights,
@@ -467,6 +467,10 @@ impl CarFollowingModel for LstmModel {
 /// milliseconds (10 000 vehicles: 0.93–1.08× with a thread per step, see `platoon bench
 /// inference`). rayon keeps the pool's `unsafe` (handing borrowed chunks to threads that outlive
 /// the call) out of this crate.
+///
+/// The pool is shared by every model and server session of the process: a step whose helper
+/// task is queued behind another session's chunk steps its own chunks on the calling thread
+/// meanwhile, and waits at most for that one chunk (1/16 of the other batch with 2 threads).
 fn helpers() -> Option<&'static rayon::ThreadPool> {
     static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
     POOL.get_or_init(|| {
