@@ -74,8 +74,10 @@ def _session(a, client_name: str, dt: float, drop_in: bool = False):
                 safety["max_decel_mps2"] = a.max_decel
             if getattr(a, "max_accel", None) is not None:
                 safety["max_accel_mps2"] = a.max_accel
-            session = client.open_session(dt, client_name=client_name, safety=safety or None,
-                                          drop_in=drop_in)
+            # In the ``sumo`` design SUMO keeps the safety rules; the server keeps the model's.
+            session = client.open_session(
+                dt, client_name=client_name, safety=safety or None, drop_in=drop_in,
+                simulator_keeps_safety=drop_in and getattr(a, "design", "bridge") == "sumo")
             try:
                 yield session
             finally:
@@ -85,6 +87,21 @@ def _session(a, client_name: str, dt: float, drop_in: bool = False):
     finally:
         if srv:
             srv.stop()
+
+
+def _design_args(p) -> None:
+    p.add_argument("--design", choices=("bridge", "sumo"), default="bridge",
+                   help="bridge: driven vehicles under speed mode 0, junctions, signals, stops and "
+                        "lanes kept by the bridge's own rules (the shipped suite's gate); sumo: "
+                        "SUMO keeps every rule (speed mode 27: the model commands the speed "
+                        "behind a leader, SUMO's own model drives on a free road, at junction "
+                        "approaches and wherever its lane changer asks for less; see "
+                        "sumo_scenarios/README.md)")
+    p.add_argument("--twin", action="store_true",
+                   help="sumo design: commanded vehicles of a vType whose car-following model "
+                        "is not a safe-speed bound (IDM, ACC, ...) run on a Krauss twin without "
+                        "dawdling, so that the model may follow closer than that model would "
+                        "(measured: SUMO's lane changing then differs; off by default)")
 
 
 def _load_windows(a):
@@ -150,13 +167,14 @@ def cmd_scenario(a) -> int:
     fail_on = _fail_on(a.fail_on)
     if a.sumo_only:
         res = scenario.run(cfg, None, vtypes, a.end, use_traci=a.traci, seed=a.seed,
-                           on_server_loss=a.on_server_loss)
+                           on_server_loss=a.on_server_loss, design=a.design)
     else:
         with _session(a, f"platoon_bridge scenario {cfg.name}", scenario.step_length(cfg),
                       drop_in=True) as s:
             res = scenario.run(cfg, s, vtypes, a.end, use_traci=a.traci, seed=a.seed,
                                on_server_loss=a.on_server_loss,
-                               leader_length_as=a.leader_length_as)
+                               leader_length_as=a.leader_length_as, design=a.design,
+                               twin=a.twin)
     summary = scenario.write_outputs(a.out, res)
     scenario.print_summary(summary)
     files = "summary.json" + (",timespace.png" if "file" in summary.get("timespace", {}) else "")
@@ -187,6 +205,11 @@ def _fail_on(spec: str | None) -> list[str]:
 def cmd_suite(a) -> int:
     from . import suite
     return suite.run(a, _session)
+
+
+def cmd_null(a) -> int:
+    from . import nulltest
+    return nulltest.run(a, _session)
 
 
 def cmd_regress(a) -> int:
@@ -262,6 +285,7 @@ def main(argv=None) -> int:
     s.add_argument("--leader-length-as", type=float, metavar="M",
                    help="present every leader to the model as M m long at its true bumper gap "
                         "(spacing = gap + M): for models trained on cars only, behind trucks")
+    _design_args(s)
     s.add_argument("--sumo-only", action="store_true",
                    help="no server: every vehicle under SUMO's own model (the baseline, measured "
                         "alike on the vehicles of the marked vTypes)")
@@ -282,9 +306,26 @@ def main(argv=None) -> int:
     u.add_argument("--scenarios", help="comma-separated scenario names (default: all shipped)")
     u.add_argument("--end", type=float, help="simulated seconds per run (default: each config's)")
     u.add_argument("--seed", type=int, default=42)
+    _design_args(u)
     u.add_argument("--out", type=Path, required=True,
                    help="folder for suite.md, suite.json and one folder per run")
     u.set_defaults(func=cmd_suite)
+
+    n = sub.add_parser("null", help="the bridge's null test: SUMO's own IDM alone (over seeds) "
+                                    "and served through the bridge as the model (serve "
+                                    "sumo-idm), side by side on SUMO's statistic-output and "
+                                    "tripinfo-output; exit 1 when a measure is off")
+    _server_args(n)
+    n.add_argument("--config", required=True, help="`ring`, `onramp` (shipped) or a .sumocfg path")
+    n.add_argument("--design", choices=("bridge", "sumo"), default="sumo",
+                   help="which bridge design is tested (see scenario --help)")
+    n.add_argument("--twin", action="store_true", help="sumo design: bounding twins (see scenario --help)")
+    n.add_argument("--seeds", type=int, default=5, help="SUMO-alone runs, seeds SEED.. (default 5)")
+    n.add_argument("--seed", type=int, default=1)
+    n.add_argument("--end", type=float, help="simulated seconds (default: the config's end)")
+    n.add_argument("--out", type=Path, required=True,
+                   help="folder for null.md, null.json and SUMO's output files")
+    n.set_defaults(func=cmd_null)
 
     g = sub.add_parser("regress", help="replay and compare with a baseline metrics file; "
                                        "exit 1 on regression")

@@ -27,6 +27,8 @@ class StepResult:
     ended_freed: int
     out_of_domain: int = 0
     emergency_braking: int = 0
+    # Drop-in sessions: the model's share of each answer (1 = the model alone, 0 = the fallback).
+    model_weight: list[float] | None = None
 
 
 class IdMap:
@@ -109,15 +111,19 @@ class Client:
 
     def open_session(self, dt: float, client_name: str = "platoon_bridge", safety: dict | None = None,
                      vehicle_idle_timeout_s: float = 0.0, session_idle_timeout_s: float = 0.0,
-                     retries: int = 2, drop_in: bool = False) -> "Session":
+                     retries: int = 2, drop_in: bool = False,
+                     simulator_keeps_safety: bool = False) -> "Session":
         """``drop_in``: the server's drop-in driving (domain blend, IDM fallback, the vehicle's
         limits, safe speed, action steps for any dt); off for replays, which must be the model
-        alone."""
+        alone. ``simulator_keeps_safety``: SUMO keeps the safe speed and every junction, signal
+        and stop rule (the scenario loop, speed mode 31); the server keeps only what belongs to
+        the model (domain, blend, fallback, the vehicle's accel, decel and allowed speed)."""
         req = pb2.OpenSessionRequest(dt_s=dt, client_name=client_name,
                                      vehicle_idle_timeout_s=vehicle_idle_timeout_s,
                                      session_idle_timeout_s=session_idle_timeout_s)
         if drop_in:
             req.drop_in.enabled = True
+            req.drop_in.simulator_keeps_safety = simulator_keeps_safety
         if safety:
             req.safety.CopyFrom(pb2.SafetyLimits(**safety))
         try:
@@ -184,7 +190,8 @@ class Session:
         self.emergency_braking += resp.emergency_braking
         self.vehicle_steps += len(ids)
         return StepResult(list(resp.acceleration_mps2), list(resp.limited), resp.new_vehicles,
-                          resp.ended_freed, resp.out_of_domain, resp.emergency_braking)
+                          resp.ended_freed, resp.out_of_domain, resp.emergency_braking,
+                          list(resp.model_weight))
 
     def close(self):
         """Closes the session; returns (steps, vehicles) or None if the server is gone."""

@@ -32,20 +32,21 @@ class ServerDriver:
         # Wall time of the last call's gRPC part and its applying part (bench's breakdown).
         self.call_s = 0.0
         self.apply_s = 0.0
+        # Vehicles whose speed a caller of :meth:`step` now commands (handed back on loss).
+        self.commanding: set[str] = set()
 
     @property
     def driving(self) -> bool:
         """Whether the server drives (there is a session and it was not lost)."""
         return self.session is not None and self.lost is None
 
-    def drive(self, names: list[str], ids: list[int], speed: list[float],
-              leader_speed: list[float], spacing: list[float], leader_length: list[float],
-              has_leader: list[bool] | None = None, ended: list[int] = (),
-              drop_in: dict | None = None, hand_back: list[str] | None = None) -> bool:
-        """One ``Step`` for the vehicles ``names`` (parallel to the other lists), their next
-        speeds set from the answer. On server loss with ``on_server_loss="sumo"``: the vehicles
-        of ``hand_back`` (default ``names``) go back to SUMO and ``False`` is returned; with
-        ``"fail"`` the :class:`ServerLost` propagates."""
+    def step(self, names: list[str], ids: list[int], speed: list[float],
+             leader_speed: list[float], spacing: list[float], leader_length: list[float],
+             has_leader: list[bool] | None = None, ended: list[int] = (),
+             drop_in: dict | None = None, hand_back: list[str] | None = None):
+        """One ``Step``; the answer (a :class:`StepResult`) for the caller to apply, or ``None``
+        when the server was lost and the run goes on with SUMO (``on_server_loss="sumo"``: the
+        vehicles of ``hand_back`` go back to SUMO)."""
         t0 = time.perf_counter()
         try:
             r = self.session.step(ids, speed, leader_speed, spacing, leader_length, has_leader,
@@ -53,20 +54,45 @@ class ServerDriver:
         except ServerLost as e:
             if self.on_server_loss != "sumo":
                 raise
-            self.lost = {"step": e.step, "sim_time_s": self.sumo.t.simulation.getTime(),
-                         "vehicles": e.vehicles, "detail": e.detail}
-            self.log(f"warning: {e}; {self.what_drives_then}")
-            V = self.sumo.t.vehicle
-            with self.sumo.guard("handing vehicles back to SUMO"):
-                for name in (names if hand_back is None else hand_back):
-                    V.setSpeed(name, -1)
-                    V.setSpeedMode(name, 31)
+            self._lost(e, names if hand_back is None else hand_back)
+            self.call_s = time.perf_counter() - t0
+            return None
+        self.call_s = time.perf_counter() - t0
+        return r
+
+    def _lost(self, e: ServerLost, names: list[str]) -> None:
+        self.lost = {"step": e.step, "sim_time_s": self.sumo.t.simulation.getTime(),
+                     "vehicles": e.vehicles, "detail": e.detail}
+        self.log(f"warning: {e}; {self.what_drives_then}")
+        V = self.sumo.t.vehicle
+        with self.sumo.guard("handing vehicles back to SUMO"):
+            for name in names:
+                V.setSpeed(name, -1)
+                V.setSpeedMode(name, 31)
+        self.commanding.clear()
+
+    def drive(self, names: list[str], ids: list[int], speed: list[float],
+              leader_speed: list[float], spacing: list[float], leader_length: list[float],
+              has_leader: list[bool] | None = None, ended: list[int] = (),
+              drop_in: dict | None = None, hand_back: list[str] | None = None) -> bool:
+        """One ``Step`` for the vehicles ``names`` (parallel to the other lists), their next
+        speeds set from the answer, which is returned (a :class:`StepResult`). On server loss
+        with ``on_server_loss="sumo"``: the vehicles of ``hand_back`` (default ``names``) go back
+        to SUMO and ``None`` is returned; with ``"fail"`` the :class:`ServerLost` propagates."""
+        t0 = time.perf_counter()
+        try:
+            r = self.session.step(ids, speed, leader_speed, spacing, leader_length, has_leader,
+                                  ended, names=names, drop_in=drop_in)
+        except ServerLost as e:
+            if self.on_server_loss != "sumo":
+                raise
+            self._lost(e, names if hand_back is None else hand_back)
             self.call_s, self.apply_s = time.perf_counter() - t0, 0.0
-            return False
+            return None
         t1 = time.perf_counter()
         V, dt = self.sumo.t.vehicle, self.dt
         with self.sumo.guard("applying accelerations"):
             for name, v, a in zip(names, speed, r.acceleration):
                 V.setSpeed(name, max(0.0, v + a * dt))
         self.call_s, self.apply_s = t1 - t0, time.perf_counter() - t1
-        return True
+        return r

@@ -77,6 +77,12 @@ SIGNAL_GREEN_MAJOR = set("GO")  # a protected green, a light switched off with p
 RED = set("rRu")    # SUMO's signal states that forbid passing (u = red-yellow)
 YELLOW = set("yY")
 FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "teleport", "min-gap")
+# Who drove a driven vehicle-step (summary's share accounting): the learned model at full
+# weight, blended with the fallback, the fallback alone behind a leader or stop point (outside
+# the model's domain), the free-road law (no leader, no stop point), and — in the ``sumo``
+# design only — SUMO's own model approaching a junction.
+SHARES = ("learned", "blended", "out_of_domain", "free_road", "junction")
+DESIGNS = ("bridge", "sumo")
 
 
 def resolve_config(name: str) -> Path:
@@ -173,15 +179,36 @@ class ScenarioResult:
     speed_std_sum: float = 0.0
     speed_std_steps: int = 0
     edge_entries: dict = field(default_factory=dict)
+    # Share accounting: driven vType → who drove its vehicle-steps (SHARES → count).
+    shares: dict = field(default_factory=dict)
+    # Commanded steps, and those whose resulting speed SUMO changed (slower / faster), in all
+    # and per driven vType (the ``sumo`` design; the ``bridge`` design sets speed mode 0).
+    commanded_steps: int = 0
+    sumo_changed: dict = field(default_factory=dict)
+    sumo_changed_by_vtype: dict = field(default_factory=dict)
+    # Answers the server's frame changed (its limits; in the bridge design also its safe speed).
+    server_limited: int = 0
+    design: str = "bridge"
 
 
 def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None = None,
         use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=None,
-        record: bool = True, leader_length_as: float | None = None) -> ScenarioResult:
-    """Runs ``cfg``; ``session=None`` leaves every vehicle to SUMO (the baseline), measured alike."""
+        record: bool = True, leader_length_as: float | None = None,
+        sumo_args: list[str] | None = None, design: str = "bridge",
+        twin: bool = False) -> ScenarioResult:
+    """Runs ``cfg``; ``session=None`` leaves every vehicle to SUMO (the baseline), measured alike.
+    ``design``: ``bridge`` (speed mode 0, the bridge's rules) or ``sumo`` (SUMO keeps its rules,
+    :mod:`platoon_bridge.sumo_rules`; ``twin``: its bounding twins). ``sumo_args``: more SUMO
+    options (outputs, …)."""
+    if design == "sumo":
+        from . import sumo_rules
+        return sumo_rules.run(cfg, session, vtypes, end, use_traci, seed, on_server_loss, log,
+                              record, leader_length_as, sumo_args, twin)
+    if design != "bridge":
+        raise UsageError(f"--design {design}: one of {', '.join(DESIGNS)}")
     cfg_end = _cfg_value(cfg, "end")
     end = end if end is not None else (float(cfg_end) if cfg_end else 3600.0)
-    args = ["-c", str(cfg), "--seed", str(seed), "--end", repr(end)]
+    args = ["-c", str(cfg), "--seed", str(seed), "--end", repr(end), *(sumo_args or [])]
     sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS)
     log = log or (lambda msg: print(msg, file=sys.stderr))
     try:
@@ -1066,7 +1093,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     dt = S.getDeltaT()
     with sumo.guard("reading vTypes"):
         types = list(T.getIDList())
-        if not vtypes:
+        if vtypes == ["*"]:
+            vtypes = types   # every vType (the null test)
+        elif not vtypes:
             vtypes = [t for t in types if T.getParameter(t, "platoon.driven").lower() == "true"]
     unknown = [t for t in vtypes if t not in types]
     if unknown:
@@ -1461,7 +1490,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                            cols))
         t_call = time.perf_counter()
         if drive and req["ids"]:
-            if not driver.drive(names, req["ids"], req["v"], req["lv"], req["s"], req["ll"],
+            answer = driver.drive(names, req["ids"], req["v"], req["lv"], req["s"], req["ll"],
                                 req["has"], ended, hand_back=ctrl, drop_in={
                                     "allowed_speed_mps": req["allowed"],
                                     "max_accel_mps2": req["accel"], "decel_mps2": req["decel"],
@@ -1470,10 +1499,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                                     "leader_decel_mps2": req["ldecel"],
                                     "stop_distance_m": req["stop"],
                                     "pass_distance_m": req["pass_d"],
-                                    "pass_time_s": req["pass_t"]}):
+                                    "pass_time_s": req["pass_t"]})
+            if not answer:
                 res.server_lost = driver.lost
                 ctrl, ctrl_set = [], set()
                 continue
+            _count_shares(res, names, type_of, answer, req["has"], req["stop"])
             ended = []
             t_apply = t_call + driver.call_s
         t_done = time.perf_counter()
@@ -1525,13 +1556,77 @@ def summary(res: ScenarioResult) -> dict:
         "emergency_brakings": res.emergency_brakings,
         "overlaps_sent_as_zero": res.overlaps,
         "safety": res.safety,
-        "safety_interventions": res.safety_limited,
-        "out_of_domain_vehicle_steps": res.out_of_domain,
+        "design": res.design,
+        **_share_summary(res),
         "complete": res.server_lost is None, "server_lost": res.server_lost,
         "timing": {"wall_s": res.wall_s, "step_median_ms": med * 1e3,
                    "step_mean_ms": (sum(steps) / len(steps) * 1e3) if steps else 0.0,
                    "server_calls": res.server_calls, "server_s": res.server_s},
     }
+
+
+def _count_shares(res: ScenarioResult, names, type_of, answer, has, stop) -> None:
+    """The bridge design's share accounting: from the server's model weight per vehicle, whether
+    it had an obstacle (a leader or a stop point), and whether the server's frame changed it."""
+    weights = answer.model_weight or [1.0] * len(names)
+    for name, w, h, st, lim in zip(names, weights, has, stop, answer.limited):
+        if not (h or st != math.inf):
+            share = "free_road"
+        else:
+            share = "learned" if w >= 1.0 else ("out_of_domain" if w <= 0.0 else "blended")
+        counts = res.shares.setdefault(type_of[name], dict.fromkeys(SHARES, 0))
+        counts[share] += 1
+        if lim:
+            res.server_limited += 1
+            counts["server_limited"] = counts.get("server_limited", 0) + 1
+
+
+def _share_summary(res: ScenarioResult) -> dict:
+    """Who drove the driven vehicle-steps (those the server answered), partitioned: the learned
+    model at full weight, blended with the fallback, the fallback alone with a leader (outside
+    the model's domain), SUMO's own model on a free road, SUMO's own model approaching a junction;
+    and how often the safety layer changed a commanded speed — SUMO (``sumo`` design: its safe
+    speed, limits ahead, lane-change cooperation; commanded against resulting speed) or the
+    server's frame before sending it (its vehicle limits; in the ``bridge`` design also its safe
+    speed and yellow commitment). In all, and per driven vType."""
+    total = {k: sum(c.get(k, 0) for c in res.shares.values()) for k in SHARES}
+    changed = sum(res.sumo_changed.values()) + res.server_limited
+    # The bridge design commands every driven step (speed mode 0).
+    commanded = res.commanded_steps if res.design == "sumo" else sum(total.values())
+    by_type = {}
+    for tid, c in sorted(res.shares.items()):
+        ch = res.sumo_changed_by_vtype.get(tid, {})
+        by_type[tid] = {**{f"{k}_vehicle_steps": c.get(k, 0) for k in SHARES},
+                        "safety_changed_vehicle_steps": (sum(ch.values())
+                                                         + c.get("server_limited", 0)),
+                        "server_limited_vehicle_steps": c.get("server_limited", 0)}
+    return {
+        "driven_vehicle_steps": sum(total.values()),
+        **{f"{k}_vehicle_steps": total[k] for k in SHARES},
+        "commanded_vehicle_steps": commanded,
+        "safety_changed_vehicle_steps": changed,
+        "safety_changed_by_cause": {
+            "sumo_slower": res.sumo_changed.get("slower", 0),
+            "sumo_faster": res.sumo_changed.get("faster", 0),
+            "sumo_lane_change_or_rule": res.sumo_changed.get("yield", 0),
+            "server_vehicle_limits": res.server_limited,
+        },
+        "shares_by_vtype": by_type,
+    }
+
+
+def shares_line(s: dict) -> str:
+    """The share accounting of summary ``s`` in one line (percent of the driven vehicle-steps)."""
+    n = s.get("driven_vehicle_steps") or 0
+    if not n:
+        return "no driven vehicle-steps"
+    pct = {k: 100.0 * s[f"{k}_vehicle_steps"] / n for k in SHARES}
+    cmd = s.get("commanded_vehicle_steps") or 0
+    changed = 100.0 * s["safety_changed_vehicle_steps"] / cmd if cmd else 0.0
+    return (f"learned {pct['learned']:.1f} %, blended {pct['blended']:.1f} %, outside the "
+            f"domain {pct['out_of_domain']:.1f} %, free road (SUMO) {pct['free_road']:.1f} %, "
+            f"junction (SUMO) {pct['junction']:.1f} % of {n} driven vehicle-steps; the safety layer "
+            f"changed {changed:.1f} % of {cmd} commands")
 
 
 def failures(s: dict, fail_on: list[str], min_gap: float = 0.5) -> list[str]:
@@ -1596,7 +1691,6 @@ def print_summary(s: dict) -> None:
           f"min bumper gap {'-' if gap is None else f'{gap:.2f}'} m, max decel "
           f"{s['max_decel_mps2']:.2f} m/s², emergency brakings {s['emergency_brakings']}")
     if s["driven_vehicles"]:
-        print(f"  safety interventions {s['safety_interventions']}, out of the model's domain "
-              f"{s['out_of_domain_vehicle_steps']} of {s['observed_vehicle_steps']} vehicle-steps")
+        print(f"  {shares_line(s)}")
     if not s["complete"]:
         print(f"  INCOMPLETE: server lost at step {s['server_lost']['step']}; SUMO drove the rest")

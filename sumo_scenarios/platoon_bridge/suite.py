@@ -47,8 +47,19 @@ def _row(name: str, who: str, s: dict) -> str:
     return (f"| {name} | {who} | {f(s['mean_speed_mps'])} | {f(s['free_flow_speed_mps'])} | "
             f"{s['max_flow_veh_per_h']:.0f} | {s['speed_std_mps']:.2f} | {s['collisions']} | "
             f"{s['teleports']} | {s['emergency_brakings']} | {s['speed_limit_violations']} | "
-            f"{s['red_light_violations']} | {f(s['min_bumper_gap_m'])} | "
-            f"{s['safety_interventions'] if s['driven_vehicles'] else '-'} |")
+            f"{s['red_light_violations']} | {f(s['min_bumper_gap_m'])} | {_shares(s)} |")
+
+
+def _shares(s: dict) -> str:
+    """learned / blended / outside the domain / free road / junction, % of the driven
+    vehicle-steps, and the % of commands SUMO changed."""
+    n = s.get("driven_vehicle_steps") or 0
+    if not n:
+        return "- | - | - | - | - | -"
+    cells = [f"{100.0 * s[f'{k}_vehicle_steps'] / n:.0f}" for k in scenario.SHARES]
+    cmd = s.get("commanded_vehicle_steps") or 0
+    cells.append(f"{100.0 * s['safety_changed_vehicle_steps'] / cmd:.0f}" if cmd else "-")
+    return " | ".join(cells)
 
 
 def run(a, open_session) -> int:
@@ -65,10 +76,10 @@ def run(a, open_session) -> int:
         with open_session(a, f"platoon_bridge suite {name}", scenario.step_length(cfg),
                           drop_in=True) as sess:
             lres = scenario.run(cfg, sess, [], a.end, seed=a.seed,
-                                on_server_loss=a.on_server_loss)
+                                on_server_loss=a.on_server_loss, design=a.design, twin=a.twin)
         learned = scenario.write_outputs(a.out / f"{name}-learned", lres)
         print(f"suite: {name}: SUMO's own model …", flush=True)
-        sres = scenario.run(cfg, None, [], a.end, seed=a.seed)
+        sres = scenario.run(cfg, None, [], a.end, seed=a.seed, design=a.design)
         sumo = scenario.write_outputs(a.out / f"{name}-sumo", sres)
         if learned["driven_vehicles"] == 0:
             hard_failures.append(f"{name}: the server drove no vehicle")
@@ -82,14 +93,19 @@ def run(a, open_session) -> int:
         rows.append(_row(name, "SUMO (vType's model)", sumo))
         verdict = ", ".join(f"{c} {'ok' if ok else 'FAILED'}" + (f" ({d})" if d and c not in SAFETY else "")
                             for c, ok, d in cs)
-        rows.append(f"| {name} | checks | {verdict} |||||||||||")
+        rows.append(f"| {name} | checks | {verdict} ||||||||||||||||")
     head = ("| scenario | driver | mean speed m/s | free-flow speed m/s | max flow veh/h | speed sd "
             "m/s | collisions | teleports | emergency brakings | speed-limit violations | "
-            "red-light violations | min bumper gap m | safety interventions |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+            "red-light violations | min bumper gap m | learned % | blended % | outside the "
+            "domain % | free road % | junction % | SUMO changed % |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     md = ("Drop-in suite: the vehicles of the marked vTypes driven by the server (learned) and by "
           "SUMO's own model, same scenario and seed. Measures over every vehicle (mean speed, "
-          "speed sd, flow) or over the marked vTypes (the rest).\n\n" + head + "\n" +
+          "speed sd, flow) or over the marked vTypes (the rest). Shares, of the driven "
+          "vehicle-steps: the learned model at full weight, blended with the fallback, the "
+          "fallback alone behind a leader outside the model's domain, SUMO's own model on a free "
+          "road and approaching a junction; SUMO changed: commanded speeds SUMO lowered or bounded "
+          "(its safe speed, limits ahead, lane-change cooperation).\n\n" + head + "\n" +
           "\n".join(rows) + "\n")
     write_atomically(a.out / "suite.md", lambda f: f.write(md))
     write_atomically(a.out / "suite.json", lambda f: f.write(json.dumps(results, indent=2) + "\n"))

@@ -428,7 +428,9 @@ class Scenarios(unittest.TestCase):
         self.assertGreater(s["driven_vehicles"], 100)
         self.assertEqual(s["red_light_violations"], 0, s["red_light_events"])
         self.assertLessEqual(s["free_flow_speed_mps"], 13.89 + 1e-3)
-        self.assertGreater(s["safety_interventions"], 0)  # the red lights made it stop
+        # The red lights made it stop: the safety layer (the stop point) changed commands.
+        self.assertGreater(s["safety_changed_vehicle_steps"], 0)
+        self.assertGreater(s["safety_changed_by_cause"]["server_vehicle_limits"], 0)
 
     def test_traffic_lights_at_one_second_steps(self):
         # At 1 s steps a light that switches at the start of a step governs that whole step: the

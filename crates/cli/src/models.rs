@@ -26,19 +26,25 @@ pub fn models_dir() -> PathBuf {
 enum Loaded {
     /// The paper's IDM (`idm`).
     PaperIdm,
+    /// SUMO's own IDM with each vehicle's vType parameters (`sumo-idm`): the bridge's null model.
+    SumoIdm,
     /// An IDM model file (`platoon calibrate`'s output).
     Idm(Box<platoon_model::idm_file::IdmFile>),
     /// An LSTM checkpoint.
     Lstm(Box<platoon_model::LstmModel>),
 }
 
-/// The one model registry: `idm` (the paper's Table III), the name of a shipped model
+/// The one model registry: `idm` (the paper's Table III), `sumo-idm` (SUMO's own IDM with each
+/// vehicle's vType parameters, the bridge's null model; drop-in sessions only), the name of a shipped model
 /// (`int-lstm` = `models/int-lstm`, `idm-calibrated`), or the path of a model folder — an LSTM
 /// checkpoint or an IDM model file, told apart by `model.json`'s `kind`. Used by eval, serve,
 /// bench and the experiments.
 fn load_spec(spec: &str) -> Result<Loaded> {
     if spec == "idm" {
         return Ok(Loaded::PaperIdm);
+    }
+    if spec == "sumo-idm" {
+        return Ok(Loaded::SumoIdm);
     }
     let dir = resolve(spec)?;
     let what = || format!("loading model {}", dir.display());
@@ -78,6 +84,7 @@ pub fn load(spec: &str) -> Result<Box<dyn CarFollowingModel>> {
     }
     Ok(match load_spec(spec)? {
         Loaded::PaperIdm => Box::new(Idm::paper()),
+        Loaded::SumoIdm => Box::new(platoon_core::SumoIdm),
         Loaded::Idm(f) => Box::new(f.model()),
         Loaded::Lstm(m) => m,
     })

@@ -17,18 +17,22 @@ pub enum ModelKind {
     Lstm,
     /// The mean of several models' accelerations.
     Ensemble,
+    /// SUMO's own IDM with each vehicle's vType parameters ([`crate::drive::sumo_idm_speed`]):
+    /// the bridge's null model, so that a co-simulation can be compared with SUMO alone.
+    SumoIdm,
     /// A model outside the project (tests, experiments) that wrote no card of its own.
     Other,
 }
 
 impl ModelKind {
     /// The name used on the wire (`ModelInfo.kind`) and in files: `idm`, `lstm`, `ensemble`,
-    /// `other`.
+    /// `sumo-idm`, `other`.
     pub fn as_str(self) -> &'static str {
         match self {
             ModelKind::Idm => "idm",
             ModelKind::Lstm => "lstm",
             ModelKind::Ensemble => "ensemble",
+            ModelKind::SumoIdm => "sumo-idm",
             ModelKind::Other => "other",
         }
     }
@@ -78,6 +82,9 @@ pub const IDM_INPUTS: &[InputDefinition] = &[
         definition: "spacing_m - leader_length_m (bumper to bumper), floored at 0.1 m",
     },
 ];
+
+/// The content hash of the built-in [`crate::SumoIdm`].
+pub const SUMO_IDM_HASH: &str = "builtin:sumo-idm-1.15";
 
 /// The content hash of the built-in IDM with the paper's Table III parameters.
 pub const PAPER_IDM_HASH: &str = "builtin:idm-paper-table-iii";

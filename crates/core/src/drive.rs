@@ -429,6 +429,64 @@ pub fn fallback_accel(input: &FollowerInput, has_obstacle: bool, limits: &Vehicl
     a * (free - (s_star / s).powi(2))
 }
 
+/// SUMO's default IDM sub-step length (`stepping`, s): its IDM runs
+/// `max(1, round(dt / stepping))` Euler sub-steps per simulation step.
+pub const SUMO_IDM_STEPPING: Seconds = Seconds(0.25);
+
+/// SUMO's IDM (`carFollowModel="IDM"`, δ = 4) with the vehicle's own parameters: its speed at
+/// the end of the next step of `dt`, the way SUMO 1.15 computes it (`MSCFModel_IDM::_v`):
+/// `max(1, ⌊dt/stepping + ½⌋)` sub-steps, each `v += a·dt/n` with
+/// `a = accel·(1 − (v/v0)⁴ − (s*/s)²)`, `s* = minGap + max(0, v·tau + v·(v − v_l)/(2√(accel·decel)))`,
+/// and the gap shrinking by `max(0, (v − v_l)·dt/n)`; v0 = the allowed speed (vType maxSpeed,
+/// lane limit × speedFactor).
+///
+/// - behind a leader (`followSpeed`): s = the bumper gap, v_l = the leader's speed;
+/// - on a free road (`freeSpeed`): no minGap term, a leader 10⁶ m ahead at v0;
+/// - before a stop point (`stopSpeed`): a standing leader at the point (0 below 1 cm);
+///
+/// the smallest of those that apply, never below `v − emergencyDecel·dt` nor 0.
+pub fn sumo_idm_speed(situation: &Situation, dt: Seconds, stepping: Seconds) -> f64 {
+    let lim = &situation.limits;
+    let dt = dt.get();
+    let n = ((dt / stepping.get() + 0.5).floor() as i64).max(1);
+    let (a, b) = (lim.accel.get(), lim.decel.get());
+    let two_sqrt_ab = 2.0 * (a * b).sqrt();
+    let v0 = lim.allowed_speed.get().max(f64::EPSILON);
+    let (tau, min_gap) = (lim.time_headway.get(), lim.min_gap.get());
+    let v = situation.input.speed.get();
+    // MSCFModel_IDM::_v; `gap` already holds minGap where `respect_min_gap`.
+    let idm = |mut gap: f64, pred: f64, respect_min_gap: bool| {
+        let mut speed = v;
+        for _ in 0..n {
+            let s_star = (speed * tau + speed * (speed - pred) / two_sqrt_ab).max(0.0)
+                + if respect_min_gap { min_gap } else { 0.0 };
+            gap = gap.max(f64::EPSILON);
+            let acc = a * (1.0 - (speed / v0).powi(4) - (s_star * s_star) / (gap * gap));
+            speed = (speed + acc * dt / n as f64).max(0.0);
+            gap -= ((speed - pred) * dt / n as f64).max(0.0);
+        }
+        speed.max(0.0)
+    };
+    let mut next = if situation.has_leader {
+        idm(
+            situation.input.gap().get(),
+            situation.input.leader_speed.get(),
+            true,
+        )
+    } else {
+        idm(1e6, v0, false)
+    };
+    if let Some(d) = situation.stop_distance {
+        let d = d.get();
+        next = next.min(if d < 0.01 {
+            0.0
+        } else {
+            idm(d + min_gap, 0.0, true)
+        });
+    }
+    next.max(v - lim.emergency_decel.get() * dt).max(0.0)
+}
+
 /// What [`decide`] chose for one vehicle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Decision {
@@ -452,6 +510,30 @@ pub fn decide(
     situation: &Situation,
     domain: Option<&OperatingDomain>,
     dt: Seconds,
+) -> Decision {
+    decide_in(model_accel, situation, domain, dt, Frame::Full)
+}
+
+/// Who keeps the safety rules around a drop-in decision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Frame {
+    /// The server: the whole frame of the module documentation (steps 1–5).
+    #[default]
+    Full,
+    /// The simulator (SUMO with its checks on, speed mode 31): its safe speed behind the leader,
+    /// its junction, signal and stop rules, its emergency braking act on the answer. The server
+    /// keeps what belongs to the model: steps 1–3 (domain and blend, fallback, the vehicle's
+    /// accel, decel and allowed speed), without the safe-speed cap and the yellow commitment.
+    Simulator,
+}
+
+/// [`decide`] within `frame`.
+pub fn decide_in(
+    model_accel: f64,
+    situation: &Situation,
+    domain: Option<&OperatingDomain>,
+    dt: Seconds,
+    frame: Frame,
 ) -> Decision {
     let dt = dt.get();
     let lim = &situation.limits;
@@ -495,7 +577,7 @@ pub fn decide(
     // red, where the vehicle can (within its accel; the allowed speed and the safe speed behind
     // a leader below still bind). A model that drives slower than SUMO's would otherwise be
     // caught by the red in the middle of its commitment.
-    if let Some(p) = situation.pass_by {
+    if let Some(p) = situation.pass_by.filter(|_| frame == Frame::Full) {
         let steps = (p.time.get() / dt + 1e-6).floor().max(0.0) as u32;
         let need = clearing_accel(p.distance.get(), v, steps, dt);
         if need > a && need.is_finite() {
@@ -507,6 +589,15 @@ pub fn decide(
     a = a.min(((lim.allowed_speed.get() - v) / dt).max(-decel));
     // The safe speed, behind the leader and before the stop point: the one limit allowed to
     // brake beyond decel.
+    if frame == Frame::Simulator {
+        let a = a.max(-v / dt);
+        return Decision {
+            accel: MetresPerSecondSquared(a),
+            model_weight: weight,
+            limited: a != chosen,
+            emergency: false,
+        };
+    }
     let obstacles = [
         situation.has_leader.then(|| Obstacle {
             gap: situation.input.gap().get(),
@@ -859,6 +950,74 @@ mod tests {
         s.pass_by = Some(pass);
         let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
         assert!(dec.accel.get() < 0.0, "{dec:?}");
+    }
+
+    #[test]
+    fn sumo_idm_with_one_sub_step_is_a_plain_euler_idm_step() {
+        // stepping = dt: one sub-step, a = accel·(1 − (v/v0)⁴ − (s*/s)²) with SUMO's s*.
+        let mut s = situation(12.0, 10.0, 30.0, true);
+        s.limits = crate::sumo_idm::SUMO_DEFAULT_CAR;
+        let l = s.limits;
+        let (v, vl, gap) = (12.0, 10.0, 30.0 - 4.7);
+        let s_star = l.min_gap.get()
+            + (v * l.time_headway.get()
+                + v * (v - vl) / (2.0 * (l.accel.get() * l.decel.get()).sqrt()))
+            .max(0.0);
+        let a =
+            l.accel.get() * (1.0 - (v / l.allowed_speed.get()).powi(4) - (s_star / gap).powi(2));
+        let next = sumo_idm_speed(&s, Seconds(0.5), Seconds(0.5));
+        assert!(
+            (next - (v + a * 0.5)).abs() < 1e-12,
+            "{next} vs {}",
+            v + a * 0.5
+        );
+        // SUMO's default stepping at dt 0.5 runs two sub-steps: a different, closer answer.
+        let two = sumo_idm_speed(&s, Seconds(0.5), SUMO_IDM_STEPPING);
+        assert!((two - next).abs() > 1e-6);
+    }
+
+    #[test]
+    fn sumo_idm_free_road_and_stop_points() {
+        let mut s = situation(5.0, 5.0, 0.0, false);
+        s.limits = crate::sumo_idm::SUMO_DEFAULT_CAR;
+        let mut v = 5.0;
+        for _ in 0..400 {
+            s.input.speed = MetresPerSecond(v);
+            let next = sumo_idm_speed(&s, Seconds(0.5), SUMO_IDM_STEPPING);
+            assert!(next >= v - 1e-12 && next <= 13.89 + 1e-9, "{v} -> {next}");
+            v = next;
+        }
+        assert!(v > 13.5, "reaches the allowed speed: {v}");
+        // A stop line closer than 1 cm: standing; a far one: hardly any effect.
+        s.stop_distance = Some(Metres(0.005));
+        assert_eq!(sumo_idm_speed(&s, Seconds(0.5), SUMO_IDM_STEPPING), 0.0);
+        s.stop_distance = Some(Metres(5.0));
+        let near = sumo_idm_speed(&s, Seconds(0.5), SUMO_IDM_STEPPING);
+        assert!(
+            near < v - 4.5 * 0.5 + 1e-9,
+            "brakes hard for a line 5 m ahead: {near}"
+        );
+        assert!(
+            near >= v - 9.0 * 0.5 - 1e-9,
+            "never beyond emergencyDecel: {near}"
+        );
+    }
+
+    #[test]
+    fn simulator_frame_keeps_the_vehicle_limits_only() {
+        // Close behind a standing leader: the full frame's safe speed brakes beyond decel, the
+        // simulator frame leaves that to SUMO and stays within −decel.
+        let s = situation(12.0, 0.0, 12.0, true);
+        let full = decide_in(0.0, &s, Some(&domain()), Seconds(0.5), Frame::Full);
+        let sim = decide_in(0.0, &s, Some(&domain()), Seconds(0.5), Frame::Simulator);
+        assert!(full.accel.get() < -2.0 - 1e-9, "{full:?}");
+        assert!(sim.accel.get() >= -2.0 - 1e-12, "{sim:?}");
+        assert!(!sim.emergency);
+        // Above the allowed speed both slow down at no more than decel.
+        let mut fast = situation(35.0, 35.0, 200.0, true);
+        fast.limits.allowed_speed = MetresPerSecond(30.0);
+        let d = decide_in(0.0, &fast, Some(&domain()), Seconds(0.5), Frame::Simulator);
+        assert!((d.accel.get() + 2.0).abs() < 1e-12 && d.limited, "{d:?}");
     }
 
     #[test]

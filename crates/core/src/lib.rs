@@ -55,12 +55,13 @@ pub mod platoon;
 pub mod rng;
 pub mod safety;
 pub mod score;
+pub mod sumo_idm;
 pub mod units;
 
 pub use card::{InputDefinition, ModelCard, ModelKind};
 pub use drive::{
-    DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, OperatingDomain, PassPoint, Situation,
-    VehicleLimits, same_dt,
+    DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, Frame, OperatingDomain, PassPoint,
+    Situation, VehicleLimits, same_dt,
 };
 pub use ensemble::{Ensemble, EnsembleError};
 pub use generate::{GenerateError, GenerationOptions, generate};
@@ -70,4 +71,5 @@ pub use metrics::{Metrics, Quantiles, WindowErrors};
 pub use model::{CarFollowingModel, FollowerInput};
 pub use platoon::{PlatoonTrajectory, PlatoonWindow, WindowId};
 pub use safety::Safety;
+pub use sumo_idm::SumoIdm;
 pub use units::{Metres, MetresPerSecond, MetresPerSecondSquared, Seconds};

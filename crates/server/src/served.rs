@@ -13,6 +13,9 @@ pub struct ServedModel {
     model: Arc<dyn CarFollowingModel>,
     domain: Option<OperatingDomain>,
     info: pb::ModelInfo,
+    /// Whether the model is SUMO's own IDM ([`platoon_core::SumoIdm`]), which a drop-in session
+    /// computes per vehicle with the vehicle's own parameters.
+    sumo_idm: bool,
 }
 
 fn domain_info(d: &OperatingDomain) -> pb::OperatingDomain {
@@ -69,6 +72,7 @@ impl ServedModel {
             domain: card.domain.as_ref().map(domain_info),
         };
         Self {
+            sumo_idm: card.kind == platoon_core::ModelKind::SumoIdm,
             domain: card.domain,
             model,
             info,
@@ -98,6 +102,11 @@ impl ServedModel {
     /// What `GetModel` answers.
     pub fn info(&self) -> &pb::ModelInfo {
         &self.info
+    }
+
+    /// Whether the model is SUMO's own IDM (the bridge's null model).
+    pub fn is_sumo_idm(&self) -> bool {
+        self.sumo_idm
     }
 
     /// The dt the model requires, if any.

@@ -200,6 +200,14 @@ impl CarFollowingService {
             )));
         }
         let drop_in = req.drop_in.is_some_and(|d| d.enabled);
+        let frame = if req
+            .drop_in
+            .is_some_and(|d| d.enabled && d.simulator_keeps_safety)
+        {
+            platoon_core::Frame::Simulator
+        } else {
+            platoon_core::Frame::Full
+        };
         // A drop-in session runs the model at its own dt inside any simulation step (action
         // steps); a raw session is the model alone, at the dt it was trained at.
         if let Some(mdt) = model.dt()
@@ -274,6 +282,7 @@ impl CarFollowingService {
             session_idle,
             max_vehicles: limits.max_vehicles_per_session,
             drop_in,
+            frame,
         };
         let session = Session::new(id.clone(), model.clone(), opts, self.shared.metrics.clone());
         {

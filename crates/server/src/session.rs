@@ -41,6 +41,8 @@ pub struct SessionOptions {
     /// Drop-in driving (`platoon_core::drive`): domain blend, free-road fallback, vehicle limits,
     /// safe speed, action steps for a dt other than the model's.
     pub drop_in: bool,
+    /// Who keeps the safety rules of a drop-in session (`DropIn.simulator_keeps_safety`).
+    pub frame: drive::Frame,
 }
 
 /// A fast hasher for vehicle ids, keyed per session so ids cannot be chosen to collide.
@@ -295,8 +297,22 @@ impl Session {
             self.drop_in_step(&batch);
             model_weight.reserve(n);
             let domain = self.model.domain();
+            let sumo_idm = self.model.is_sumo_idm();
             for (i, sit) in self.situations.iter().enumerate() {
-                let d = drive::decide(self.held[i], sit, domain, self.opts.dt);
+                let d = if sumo_idm {
+                    // The null model: SUMO's IDM itself, at full weight, without any frame.
+                    let v = sit.input.speed.get();
+                    let next = drive::sumo_idm_speed(sit, self.opts.dt, drive::SUMO_IDM_STEPPING);
+                    let a = (next - v) / dt;
+                    drive::Decision {
+                        accel: MetresPerSecondSquared(a),
+                        model_weight: 1.0,
+                        limited: false,
+                        emergency: a < -sit.limits.decel.get() - 1e-9,
+                    }
+                } else {
+                    drive::decide_in(self.held[i], sit, domain, self.opts.dt, self.opts.frame)
+                };
                 acceleration.push(d.accel.get());
                 limited.push(d.limited);
                 model_weight.push(d.model_weight);
@@ -581,6 +597,52 @@ mod tests {
         assert!(e.starts_with("decel_mps2[0] = NaN"), "{e}");
     }
 
+    /// The null model answers SUMO's own IDM for each vehicle's own parameters, at full weight,
+    /// without the server's safe speed (a vehicle 3 m before a stop line still gets IDM's own
+    /// braking, bounded by its emergency decel, not the frame's).
+    #[test]
+    fn sumo_idm_answers_sumos_idm_per_vehicle() {
+        let t = Instant::now();
+        let mut s = drop_in_session(0.5);
+        s.model = Arc::new(ServedModel::new(Arc::new(platoon_core::SumoIdm)));
+        let mut r = request(0, &[1, 2]);
+        r.allowed_speed_mps = vec![13.89, 30.0];
+        r.max_accel_mps2 = vec![2.6, 1.0];
+        r.decel_mps2 = vec![4.5, 2.0];
+        r.emergency_decel_mps2 = vec![9.0, 9.0];
+        r.min_gap_m = vec![2.5, 2.0];
+        r.time_headway_s = vec![1.0, 1.5];
+        r.leader_length_m = vec![5.0, 5.0];
+        let resp = s.step(batch(r.clone()), t).unwrap();
+        assert_eq!(resp.model_weight, vec![1.0, 1.0]);
+        for i in 0..2 {
+            let sit = Situation {
+                input: FollowerInput {
+                    speed: MetresPerSecond(r.speed_mps[i]),
+                    leader_speed: MetresPerSecond(11.0),
+                    spacing: Metres(20.0),
+                    leader_length: Metres(5.0),
+                },
+                has_leader: true,
+                leader_decel: MetresPerSecondSquared(r.decel_mps2[i]),
+                stop_distance: None,
+                pass_by: None,
+                limits: drive::VehicleLimits {
+                    allowed_speed: MetresPerSecond(r.allowed_speed_mps[i]),
+                    accel: MetresPerSecondSquared(r.max_accel_mps2[i]),
+                    decel: MetresPerSecondSquared(r.decel_mps2[i]),
+                    emergency_decel: MetresPerSecondSquared(9.0),
+                    min_gap: Metres(r.min_gap_m[i]),
+                    time_headway: Seconds(r.time_headway_s[i]),
+                },
+            };
+            let next = drive::sumo_idm_speed(&sit, Seconds(0.5), drive::SUMO_IDM_STEPPING);
+            let want = (next - r.speed_mps[i]) / 0.5;
+            assert!((resp.acceleration[i] - want).abs() < 1e-12, "{i}: {resp:?}");
+        }
+        assert_eq!(s.model.info().kind, "sumo-idm");
+    }
+
     fn session(max_vehicles: usize) -> Session {
         let model = platoon_model::LstmModel::new(
             "test",
@@ -599,6 +661,7 @@ mod tests {
                 session_idle: Duration::from_secs(60),
                 max_vehicles,
                 drop_in: false,
+                frame: drive::Frame::Full,
             },
             Arc::new(Metrics::default()),
         )

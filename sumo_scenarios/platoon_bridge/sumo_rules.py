@@ -1,0 +1,604 @@
+"""``scenario --design sumo``: any .sumocfg, the vehicles of chosen vTypes driven by the server,
+SUMO's rules kept by SUMO (the design of issue 18, beside ``scenario.py``'s ``bridge`` design).
+
+SUMO keeps every rule it has: driven vehicles keep their vType, their speed mode (``SPEED_MODE`` 27: SUMO's
+safe speed, the vType's accel, right of way at junctions, braking at red) and their lane
+changing; a vType whose car-following model is not a safe-speed bound (IDM, ACC, …) has its
+commanded vehicles run on a bounding twin (``write_twins``). Each simulation step the bridge reads what the model needs in bulk (one variable
+subscription per vehicle, read once per step), and for each driven vehicle:
+
+- **following a leader** (``vehicle.getLeader`` within ``LOOKAHEAD`` m) with no
+  junction within the distance SUMO plans its approach over (``_planning_distance``): the
+  server's acceleration a is commanded as the next speed ``setSpeed(v + a·dt)``. SUMO applies it
+  as the vehicle's wanted speed and may only lower it (its safe speed behind the leader with the
+  vType's own model, limits ahead, lane-change cooperation) or bound it by accel/decel: what it
+  changed is counted (commanded against resulting speed);
+- **on a free road** (no leader within ``LOOKAHEAD`` m) and **approaching a junction**: SUMO's
+  own vType model drives (``setSpeed(id, -1)``). A free road is the free-road law of every SUMO
+  model; at a junction SUMO plans the approach, its arrival time and speed announced to the
+  foes, from the speed the vehicle would have *without* TraCI (``MSVehicle::planMoveInternal``
+  starts from the TraCI speed instead: measured, that made foes yield differently and a
+  signalised grid lose 20 % more time).
+
+The server is called for every driven vehicle at every step (its carried state follows the
+vehicle through SUMO's steps too); its answer is applied only where the model drives. The
+server's drop-in frame is ``simulator_keeps_safety``: domain, blend, fallback and the vehicle's
+accel, decel and allowed speed are the server's; the safe speed, signals, right of way and stops
+are SUMO's. The user's configuration stands: the step length (any: the model decides at its own
+dt), the collision action, teleports, warnings.
+
+Every run measures, for the vehicles of the driven vTypes (also in a ``--sumo-only`` run, where SUMO
+drives them, so that the two compare): collisions, speed-limit violations, red-light violations
+(a vehicle entering a signalised link while its light is red), the minimum bumper gap,
+decelerations beyond the vType's decel (emergency brakings), the free-flow speed (speed samples
+without a leader within FREE_GAP m, no signal within FREE_GAP m and no yielding junction within
+FREE_GAP m), the flow per edge, the mean speed, and who drove each driven vehicle-step (the
+share accounting of ``summary``).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from .client import IdMap, Session
+from .controller import ServerDriver
+from .errors import UsageError
+from .scenario import (FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES,
+                       SPEED_TOLERANCE, STOP_BELOW, ScenarioResult, _cfg_value, _loop_offsets,
+                       _Types)
+from .sim import NEUTRAL_FLAGS, Sumo
+
+COMMAND_TOLERANCE = 1e-6  # m/s between commanded and resulting speed before SUMO "changed" it
+YIELD_TOLERANCE = 1e-3    # m/s by which SUMO's own speed must be lower before SUMO drives
+PLANNING_MARGIN_M = 10.0  # m added to the planning distance of a junction approach
+# Speed mode of a commanded vehicle: SUMO's safe speed (1), max accel (2), right of way (8) and
+# braking at red (16), *without* max decel (4): with bit 4 SUMO holds a commanded speed at
+# v - decel·dt even where its safe speed asks for more (SUMO 1.15, measured: commanded cars ran
+# into a merging car braking at exactly decel while getSpeedWithoutTraCI asked for less, 46
+# collisions on the shipped on-ramp); without it SUMO brakes up to emergencyDecel, as alone.
+SPEED_MODE = 27
+
+TWIN_SUFFIX = "@platoon"
+# Car-following models whose follow speed is a safe-speed bound (Krauss and its variants: as fast
+# as the vehicle can go and still stop behind its leader). A vType on another model (IDM, ACC,
+# W99, …) bounds a commanded speed by *its own* answer — min(learned, IDM) — so its commanded
+# vehicles run on a twin: the same vType on Krauss without dawdling.
+BOUNDING_MODELS = {"Krauss", "KraussOrig1", "KraussPS", "KraussX", "SKOrig"}
+
+
+def _cfg_files(cfg: Path, key: str) -> list[Path]:
+    v = _cfg_value(cfg, key)
+    return [(cfg.parent / f.strip()).resolve() for f in (v or "").split(",") if f.strip()]
+
+
+def write_twins(cfg: Path, vtypes: set[str] | None, out: Path) -> dict[str, str]:
+    """Writes ``out``, an additional file with a bounding twin of each vType of ``vtypes`` (None:
+    every vType of the files) that
+    runs on a non-Krauss model (read from the configuration's route and additional files): the
+    same attributes and parameters, ``carFollowModel="Krauss" sigma="0"``. Returns vType → twin
+    id. A commanded vehicle runs on its twin; SUMO's own model drives it (free road, junctions)
+    on its own vType."""
+    import copy
+    twins, els = {}, []
+    for f in _cfg_files(cfg, "additional-files") + _cfg_files(cfg, "route-files"):
+        try:
+            root = ET.parse(f).getroot()
+        except (OSError, ET.ParseError):
+            continue   # SUMO reports a broken file itself
+        for el in root.iter("vType"):
+            tid = el.get("id")
+            if (vtypes is not None and tid not in vtypes) or tid in twins:
+                continue
+            model = el.get("carFollowModel")
+            if model is None:
+                cf = [c for c in el if c.tag.startswith("carFollowing-")]
+                model = cf[0].tag.split("-", 1)[1] if cf else "Krauss"
+            if model in BOUNDING_MODELS:
+                continue
+            t = copy.deepcopy(el)
+            for c in [c for c in t if c.tag.startswith("carFollowing-")]:
+                t.remove(c)
+            t.set("id", tid + TWIN_SUFFIX)
+            t.set("carFollowModel", "Krauss")
+            t.set("sigma", "0")
+            for k in list(t.attrib):
+                if k in ("delta", "stepping", "adaptFactor", "adaptTime", "cc1", "cc2", "cc3",
+                         "cc4", "cc5", "cc6", "cc7", "cc8", "cc9", "tmp1", "tmp2", "tmp3",
+                         "tmp4", "tmp5", "speedControlGain", "gapClosingControlGainSpeed",
+                         "gapClosingControlGainSpace", "gapControlGainSpeed", "gapControlGainSpace",
+                         "collisionAvoidanceGainSpeed", "collisionAvoidanceGainSpace",
+                         "collisionAvoidanceOverride", "security", "estimation", "k", "phi",
+                         "taulast", "epsilon", "sigmaerror", "jerkmax", "treaction", "tpreview",
+                         "tPersDrive", "tPersEstimate", "vehdynamics", "maxvehpreview",
+                         "dawdleFactor"):
+                    del t.attrib[k]
+            twins[tid] = tid + TWIN_SUFFIX
+            els.append(t)
+    if twins:
+        root = ET.Element("additional")
+        root.extend(els)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        ET.ElementTree(root).write(out, encoding="unicode")
+    return twins
+
+
+def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None = None,
+        use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=None,
+        record: bool = True, leader_length_as: float | None = None,
+        sumo_args: list[str] | None = None, twin: bool = False) -> ScenarioResult:
+    """Runs ``cfg`` (see :func:`platoon_bridge.scenario.run`)."""
+    cfg_end = _cfg_value(cfg, "end")
+    end = end if end is not None else (float(cfg_end) if cfg_end else 3600.0)
+    args = ["-c", str(cfg), "--seed", str(seed), "--end", repr(end), *(sumo_args or [])]
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    with tempfile.TemporaryDirectory(prefix="platoon-twins-") as tmp:
+        twins = {}
+        if session is not None and twin:
+            driven = None if vtypes == ["*"] else (set(vtypes) or _marked_vtypes(cfg))
+            twins = write_twins(cfg, driven, Path(tmp) / "twins.add.xml")
+            if twins:
+                adds = [str(p) for p in _cfg_files(cfg, "additional-files")]
+                args += ["--additional-files", ",".join(adds + [str(Path(tmp) / "twins.add.xml")])]
+        sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS)
+        try:
+            return _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record,
+                        leader_length_as, twins)
+        finally:
+            sumo.close()
+
+
+def _marked_vtypes(cfg: Path) -> set[str]:
+    """The vTypes of the configuration's files with ``<param key="platoon.driven" value="true"/>``."""
+    out = set()
+    for f in _cfg_files(cfg, "additional-files") + _cfg_files(cfg, "route-files"):
+        try:
+            root = ET.parse(f).getroot()
+        except (OSError, ET.ParseError):
+            continue
+        for el in root.iter("vType"):
+            if any(p.get("key") == "platoon.driven" and p.get("value", "").lower() == "true"
+                   for p in el.iter("param")):
+                out.add(el.get("id"))
+    return out
+
+
+class _LaneInfo:
+    """What the measures need of a lane, read once per lane (lanes do not change during a run):
+    its length, and whether one of its links yields (minor link, stop sign, all-way stop)."""
+
+    def __init__(self, L):
+        self.L = L
+        self.len: dict[str, float] = {}
+        self.minor: dict[str, bool] = {}
+
+    def length(self, lane: str) -> float:
+        n = self.len.get(lane)
+        if n is None:
+            n = self.len[lane] = self.L.getLength(lane)
+        return n
+
+    def yields(self, lane: str) -> bool:
+        m = self.minor.get(lane)
+        if m is None:
+            m = self.minor[lane] = any(not link[1] or link[5] in MINOR_LINKS
+                                       for link in self.L.getLinks(lane))
+        return m
+
+
+class _Signals:
+    """Red-light violations, measured where SUMO says what happened: a vehicle whose lane changes
+    from a signalised link's incoming lane to that link's internal (or outgoing) lane entered the
+    link during the step just simulated, under the state its light has now (SUMO switches lights
+    before it moves vehicles). The controlled links are read once per light."""
+
+    def __init__(self, TL):
+        self.TL = TL
+        # incoming lane → [(internal or outgoing lane, light, link index)]
+        self.links: dict[str, list[tuple[str, str, int]]] = {}
+        for tls in TL.getIDList():
+            for k, group in enumerate(TL.getControlledLinks(tls)):
+                for inc, out, via in group:
+                    self.links.setdefault(inc, []).append((via or out, tls, k))
+                    if via:
+                        self.links[inc].append((out, tls, k))
+        self.state: dict[str, str] = {}
+        self.state_at = -1.0
+
+    def passed_red(self, prev_lane: str, lane: str, now: float) -> tuple[str, int] | None:
+        for target, tls, k in self.links.get(prev_lane, ()):
+            if target == lane:
+                if self.state_at != now:
+                    self.state.clear()
+                    self.state_at = now
+                s = self.state.get(tls)
+                if s is None:
+                    s = self.state[tls] = self.TL.getRedYellowGreenState(tls)
+                return (tls, k) if k < len(s) and s[k] in RED else None
+        return None
+
+
+def _planning_distance(v: float, accel: float, decel: float, tau: float, dt: float) -> float:
+    """How far ahead SUMO plans a vehicle's approach to the links it meets (MSVehicle::
+    planMoveInternal: one step at the highest next speed plus its brake gap), with
+    PLANNING_MARGIN_M: within it, a junction's approach is SUMO's."""
+    vmax = v + accel * dt
+    return vmax * (dt + tau) + vmax * vmax / (2.0 * decel) + PLANNING_MARGIN_M
+
+
+def _subscribe(V, tc, vid: str, observed: bool, extra: tuple) -> None:
+    """One variable subscription per vehicle, read for all at once each step."""
+    if observed:
+        # libsumo: the leader's subscription (with its distance), then the rest, which adds to it.
+        V.subscribeLeader(vid, LOOKAHEAD)
+        V.subscribe(vid, (tc.VAR_SPEED, tc.VAR_TYPE, tc.VAR_ALLOWED_SPEED, tc.VAR_LANE_ID,
+                          tc.VAR_LANEPOSITION, tc.VAR_SPEED_WITHOUT_TRACI) + extra)
+    else:
+        V.subscribe(vid, (tc.VAR_SPEED, tc.VAR_TYPE) + extra)
+
+
+def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as, twins):
+    import traci.constants as tc
+    V, S, T, L = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype, sumo.t.lane
+    if sumo.use_traci:
+        # TraCI's subscribe takes the leader's distance as a parameter of VAR_LEADER.
+        def subscribe(vid, observed, extra):
+            if observed:
+                V.subscribe(vid, (tc.VAR_LEADER, tc.VAR_SPEED, tc.VAR_TYPE, tc.VAR_ALLOWED_SPEED,
+                                  tc.VAR_LANE_ID, tc.VAR_LANEPOSITION,
+                                  tc.VAR_SPEED_WITHOUT_TRACI) + extra,
+                            parameters={tc.VAR_LEADER: ("d", LOOKAHEAD)})
+            else:
+                V.subscribe(vid, (tc.VAR_SPEED, tc.VAR_TYPE) + extra)
+    else:
+        def subscribe(vid, observed, extra):
+            _subscribe(V, tc, vid, observed, extra)
+    dt = S.getDeltaT()
+    with sumo.guard("reading vTypes"):
+        types = list(T.getIDList())
+        if vtypes == ["*"]:
+            vtypes = types   # every vType (the null test)
+        elif not vtypes:
+            vtypes = [t for t in types if T.getParameter(t, "platoon.driven").lower() == "true"]
+    unknown = [t for t in vtypes if t not in types]
+    if unknown:
+        raise UsageError(f"vType(s) {', '.join(unknown)} not in {cfg.name} (it has {', '.join(types)})")
+    observed = set(vtypes)
+    driven_types = set(vtypes) if session is not None else set()
+    model = {}
+    if session is not None:
+        m = session.model
+        model = {"name": m.name, "content_hash": m.content_hash, "kind": m.kind}
+    res = ScenarioResult(cfg, sumo.backend, sumo.version, sorted(driven_types), dt, end, model,
+                         observed_types=sorted(observed), design="sumo")
+    idmap = IdMap()
+    no_leader_length = session.model.default_leader_length_m if session is not None else 0.0
+    vtype_params = _Types(T)
+    ctrl: dict[str, None] = {}      # driven vehicles now in the network (insertion order)
+    watched: dict[str, None] = {}   # vehicles of the observed vTypes now in the network
+    ended: list[int] = []
+    type_of: dict[str, str] = {}
+    moved: dict[str, bool] = {}
+    start_x: dict[str, float] = {}
+    last_speed: dict[str, float] = {}
+    last_lane: dict[str, str] = {}
+    edge_of: dict[str, str] = {}
+    commanded: dict[str, float] = {}   # driven vehicle → the speed commanded for this step
+    yielding: dict[str, float] = {}    # driven vehicle SUMO drives → the model's speed for it
+    lanes = _LaneInfo(L)
+    E, TL = sumo.t.edge, sumo.t.trafficlight
+    with sumo.guard("network"):
+        edges = [e for e in E.getIDList() if not e.startswith(":")]
+        signals = _Signals(TL)
+        loop = _loop_offsets(E, L)
+    # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
+    # subscribed variable; take the cheaper one for this network.
+    per_edge = len(edges) <= 200
+    on_edge: dict[str, set] = {e: set() for e in edges}
+    ring = loop is not None
+    edge_start, C = loop if loop is not None else ({}, 0.0)
+    res.loop = ring
+    if ring:
+        res.x_len = C
+    extra = ((() if per_edge else (tc.VAR_ROAD_ID,))
+             + (((tc.VAR_DISTANCE,) if ring else (tc.VAR_POSITION,)) if record else ()))
+    seen_collisions: set[tuple[str, str]] = set()
+    speeds: dict[str, float] = {}
+    driver = ServerDriver(sumo, session, dt, on_server_loss, log,
+                          "SUMO's own model drives them from now on")
+    shares = res.shares
+    t0 = time.perf_counter()
+
+    def start_watching(vid: str, tid: str) -> None:
+        if tid in observed and vid not in watched:
+            watched[vid] = None
+        if driver.driving and tid in driven_types and vid not in ctrl:
+            ctrl[vid] = None
+
+    while True:
+        ts = time.perf_counter()
+        with sumo.guard("simulation"):
+            if S.getMinExpectedNumber() <= 0 or S.getTime() >= end - 1e-9:
+                break
+        t_step = time.perf_counter()
+        sumo.step()
+        t_read = time.perf_counter()
+        res.steps += 1
+        with sumo.guard("reading the simulation"):
+            now = S.getTime()
+            for vid in S.getDepartedIDList():
+                res.departed += 1
+                moved[vid] = False
+                tid = type_of[vid] = V.getTypeID(vid)
+                if ring:
+                    start_x[vid] = edge_start.get(V.getRoadID(vid), 0.0) + V.getLanePosition(vid)
+                subscribe(vid, tid in observed, extra)
+                start_watching(vid, tid)
+                if vid in ctrl:
+                    res.driven_vehicles += 1
+            gone = list(S.getArrivedIDList()) + list(S.getStartingTeleportIDList())
+            res.arrived += S.getArrivedNumber()
+            res.teleports += S.getStartingTeleportNumber()
+            for vid in gone:
+                last_speed.pop(vid, None)
+                last_lane.pop(vid, None)
+                edge_of.pop(vid, None)
+                commanded.pop(vid, None)
+                yielding.pop(vid, None)
+                watched.pop(vid, None)
+                if ctrl.pop(vid, 0) is None:
+                    n = idmap.end(vid)
+                    if n is not None:
+                        ended.append(n)
+            # Back from a teleport (after the removals above: a teleport often starts and ends
+            # in the same step), driven again with fresh state.
+            teleported = set(S.getEndingTeleportIDList())
+            for vid in teleported:
+                tid = type_of.get(vid)
+                if tid is not None:
+                    start_watching(vid, tid)
+            for c in S.getCollisions():
+                key = (c.collider, c.victim)
+                if key not in seen_collisions:
+                    seen_collisions.add(key)
+                    ev = {"t_s": now, "collider": c.collider, "victim": c.victim,
+                          "type": c.type, "lane": c.lane, "pos_m": c.pos}
+                    res.collisions.append(ev)
+                    if c.collider in watched or c.victim in watched:
+                        log(f"collision at t={now:g} s: {c.collider} into {c.victim} on {c.lane} "
+                            f"({c.type})")
+            if per_edge:
+                for e in edges:
+                    now_on = set(E.getLastStepVehicleIDs(e))
+                    entered = len(now_on - on_edge[e])
+                    if entered:
+                        res.edge_entries[e] = res.edge_entries.get(e, 0) + entered
+                    on_edge[e] = now_on
+            sub = V.getAllSubscriptionResults()
+            prev_speeds, speeds = speeds, {}
+            for vid, r in sub.items():
+                v = r[tc.VAR_SPEED]
+                if v < 0.0:
+                    continue   # teleporting: SUMO answers an invalid value (-2^30)
+                speeds[vid] = v
+                res.vehicle_steps += 1
+                res.speed_sum += v
+                if v > MOVING_ABOVE:
+                    moved[vid] = True
+                elif v < STOP_BELOW and moved.get(vid):
+                    moved[vid] = False
+                    res.stops += 1
+                if not per_edge:
+                    road = r[tc.VAR_ROAD_ID]
+                    if road and road[0] != ":" and edge_of.get(vid) != road:
+                        edge_of[vid] = road
+                        res.edge_entries[road] = res.edge_entries.get(road, 0) + 1
+                if record:
+                    if ring:
+                        x = (start_x.get(vid, 0.0) + r[tc.VAR_DISTANCE]) % C
+                    else:
+                        x = r[tc.VAR_POSITION][0]
+                    res.samples.append((now, x, v))
+            if len(speeds) > 1:
+                vs = list(speeds.values())
+                mean = sum(vs) / len(vs)
+                res.speed_std_sum += math.sqrt(sum((x - mean) ** 2 for x in vs) / len(vs))
+                res.speed_std_steps += 1
+            # What SUMO did to last step's commands. A command replaces the speed SUMO's lane
+            # changer asks for (MSCFModel::finalizeSpeed applies the TraCI speed after the
+            # lane-change model's patchSpeed): where SUMO's own speed (getSpeedWithoutTraCI) was
+            # below the commanded result, SUMO drives the vehicle (on its twin) until the model
+            # asks for less than SUMO does again — the min of the two, each computed natively.
+            for vid, cmd in commanded.items():
+                v = speeds.get(vid)
+                if v is None:
+                    continue
+                if abs(v - cmd) > COMMAND_TOLERANCE:
+                    cause = "slower" if v < cmd else "faster"
+                    res.sumo_changed[cause] = res.sumo_changed.get(cause, 0) + 1
+                    by_type = res.sumo_changed_by_vtype.setdefault(type_of[vid], {})
+                    by_type[cause] = by_type.get(cause, 0) + 1
+                own = sub[vid].get(tc.VAR_SPEED_WITHOUT_TRACI, v)
+                if 0.0 <= own < v - YIELD_TOLERANCE:
+                    yielding[vid] = cmd
+            for vid in [x for x, want in yielding.items() if x not in commanded]:
+                v = speeds.get(vid)
+                if v is None or yielding[vid] < v - YIELD_TOLERANCE:
+                    del yielding[vid]   # the model is the slower one again: it commands
+            res.commanded_steps += len(commanded)
+            commanded = {}
+            drive = bool(ctrl) and driver.driving
+            rows: list[tuple] = []   # one per driven vehicle, the request's columns
+            names: list[str] = []
+            who: list[str] = []      # per row: what drives it if the model does not
+            for vid in watched:
+                r = sub.get(vid)
+                if r is None or vid not in speeds:
+                    continue
+                v = r[tc.VAR_SPEED]
+                tid = type_of[vid]
+                lim = vtype_params.get(tid)
+                accel, decel, edecel, mingap, tau, _ = lim
+                allowed = r[tc.VAR_ALLOWED_SPEED]
+                lead = r[tc.VAR_LEADER]
+                lane, pos = r[tc.VAR_LANE_ID], r[tc.VAR_LANEPOSITION]
+                res.observed_steps += 1
+                over = v - allowed
+                # (Not in the step a teleport put it back: SUMO sets that speed.)
+                if over > SPEED_TOLERANCE and vid not in teleported:
+                    res.speed_violations += 1
+                    if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
+                        log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "
+                            f"{allowed:.2f} m/s on {lane}")
+                    res.max_over_allowed = max(res.max_over_allowed, over)
+                prev_v = last_speed.get(vid)
+                if prev_v is not None and prev_v > v:
+                    d = (prev_v - v) / dt
+                    if d > res.max_decel:
+                        res.max_decel = d
+                    if d > decel + 1e-6:
+                        res.emergency_brakings += 1
+                        if res.emergency_brakings <= LOGGED_EVENTS:
+                            log(f"emergency braking at t={now:g} s: {vid} {d:.2f} m/s² > decel "
+                                f"{decel:g} m/s² on {lane}"
+                                + (" (further ones are counted in summary.json)"
+                                   if res.emergency_brakings == LOGGED_EVENTS else ""))
+                last_speed[vid] = v
+                prev_lane = last_lane.get(vid)
+                if prev_lane is not None and prev_lane != lane:
+                    red = signals.passed_red(prev_lane, lane, now)
+                    if red is not None:
+                        ev = {"t_s": now, "vehicle": vid, "tls": red[0], "link": red[1]}
+                        res.red_light_violations.append(ev)
+                        log(f"red light passed at t={now:g} s: {vid} at {red[0]} link {red[1]}")
+                last_lane[vid] = lane
+                # SUMO answers some junction foes with a gap of -DBL_MAX: no usable leader.
+                has = bool(lead and lead[0]) and lead[1] > -1e6
+                if has:
+                    # The bumper gap; a gap below minGap counts only behind a leader on this very
+                    # lane (getLeader also answers vehicles merging from another path).
+                    lid, gap = lead
+                    bumper = gap + mingap
+                    if bumper < res.min_gap and (bumper >= mingap or (
+                            sub.get(lid, {}).get(tc.VAR_LANE_ID, V.getLaneID(lid)) == lane)):
+                        res.min_gap = bumper
+                to_end = lanes.length(lane) - pos
+                near = lane[0] == ":" or to_end < FREE_GAP and (lanes.yields(lane) or lane in signals.links)
+                if (not has or lead[1] + mingap > FREE_GAP) and not near:
+                    res.free_steps += 1
+                    res.free_speed_sum += v
+                if not drive or vid not in ctrl:
+                    continue
+                if has:
+                    lid, gap = lead
+                    ltid = type_of.get(lid) or V.getTypeID(lid)
+                    llim = vtype_params.get(ltid)
+                    ldecel, ll = llim[1], llim[5]
+                    if leader_length_as is not None:
+                        ll = leader_length_as
+                    sp = gap + mingap + ll
+                    if sp < 0.0:
+                        res.overlaps += 1
+                        sp = 0.0
+                    lv = speeds[lid] if lid in speeds else V.getSpeed(lid)
+                    # A leader braking harder than its decel right now may go on doing so.
+                    lp = prev_speeds.get(lid)
+                    if lp is not None and (lp - lv) / dt > ldecel:
+                        ldecel = (lp - lv) / dt
+                else:
+                    lv, sp, ll, ldecel = v, 0.0, no_leader_length, decel
+                # Who drives this step: the model behind a leader on its way, SUMO on a free
+                # road and where a junction is within the distance SUMO plans its approach over.
+                if not has:
+                    who.append("free_road")
+                elif lane[0] == ":" or to_end < _planning_distance(v, accel, decel, tau, dt):
+                    who.append("junction")
+                else:
+                    who.append("")
+                rows.append((idmap.get(vid), v, lv, sp, ll, has, max(allowed, 1e-3), accel,
+                             decel, edecel, mingap, tau, ldecel))
+                names.append(vid)
+                res.driven_speed_sum += v
+            res.driven_vehicle_steps += len(rows)
+            res.max_driven = max(res.max_driven, len(rows))
+            cols = [list(c) for c in zip(*rows)] if rows else [[] for _ in range(13)]
+            req = dict(zip(("ids", "v", "lv", "s", "ll", "has", "allowed", "accel", "decel",
+                            "edecel", "mingap", "tau", "ldecel"), cols))
+        t_call = time.perf_counter()
+        t_apply = None
+        if drive and req["ids"]:
+            r = driver.step(names, req["ids"], req["v"], req["lv"], req["s"], req["ll"],
+                            req["has"], ended, hand_back=list(ctrl), drop_in={
+                                "allowed_speed_mps": req["allowed"],
+                                "max_accel_mps2": req["accel"], "decel_mps2": req["decel"],
+                                "emergency_decel_mps2": req["edecel"],
+                                "min_gap_m": req["mingap"], "time_headway_s": req["tau"],
+                                "leader_decel_mps2": req["ldecel"]})
+            if r is None:
+                res.server_lost = driver.lost
+                with sumo.guard("handing vehicles back to SUMO"):
+                    for name in ctrl:
+                        if type_of[name] in twins:
+                            V.setType(name, type_of[name])
+                ctrl, commanded, yielding = {}, {}, {}
+                continue
+            ended = []
+            t_apply = time.perf_counter()
+            with sumo.guard("applying the speeds"):
+                for name, v, a, w, lim_hit, sumo_drives in zip(
+                        names, req["v"], r.acceleration, r.model_weight or [1.0] * len(names),
+                        r.limited, who):
+                    share = sumo_drives or ("learned" if w >= 1.0 else
+                                            "out_of_domain" if w <= 0.0 else "blended")
+                    counts = shares.setdefault(type_of[name], dict.fromkeys(SHARES, 0))
+                    counts[share] += 1
+                    if sumo_drives:
+                        yielding.pop(name, None)
+                        if name in driver.commanding:
+                            V.setSpeed(name, -1)
+                            V.setSpeedMode(name, 31)
+                            if type_of[name] in twins:
+                                V.setType(name, type_of[name])
+                            driver.commanding.discard(name)
+                        continue
+                    if lim_hit:
+                        res.server_limited += 1
+                        counts["server_limited"] = counts.get("server_limited", 0) + 1
+                    nv = max(0.0, v + a * dt)
+                    if name in yielding:
+                        # SUMO's own (lane-change) speed is the lower: it drives this step.
+                        yielding[name] = nv
+                        res.sumo_changed["yield"] = res.sumo_changed.get("yield", 0) + 1
+                        by_type = res.sumo_changed_by_vtype.setdefault(type_of[name], {})
+                        by_type["yield"] = by_type.get("yield", 0) + 1
+                        res.commanded_steps += 1
+                        V.setSpeed(name, -1)
+                        continue
+                    if name not in driver.commanding:
+                        V.setSpeedMode(name, SPEED_MODE)
+                        twin = twins.get(type_of[name])
+                        if twin is not None:
+                            V.setType(name, twin)
+                    V.setSpeed(name, nv)
+                    driver.commanding.add(name)
+                    commanded[name] = nv
+            for name in set(driver.commanding) - ctrl.keys():
+                driver.commanding.discard(name)
+        t_done = time.perf_counter()
+        t_apply = t_apply or t_done
+        res.phase_s.append((t_read - t_step, t_call - t_read, t_apply - t_call, t_done - t_apply))
+        res.step_wall_s.append(t_done - ts)
+    res.wall_s = time.perf_counter() - t0
+    if session is not None:
+        res.server_calls, res.server_s = session.calls, session.call_s
+        res.safety_limited = session.limited
+        res.out_of_domain = session.out_of_domain
+        res.server_emergency = session.emergency_braking
+        res.safety = session.safety
+    if not ring and res.samples:
+        res.x_len = max(x for _, x, _ in res.samples)
+    return res

@@ -1,0 +1,146 @@
+"""The ``sumo`` design (``scenario --design sumo``, platoon_bridge/sumo_rules.py): SUMO keeps its
+rules, the model commands the speed behind a leader. Its null test — SUMO's own IDM served as the
+model (``platoon serve --model sumo-idm``) through the bridge must give SUMO alone's traffic, judged
+by SUMO's own statistic-output and tripinfo-output — on generated networks with signals and with
+priority junctions; and the share accounting on scenarios with a known answer."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import unittest
+from pathlib import Path
+
+from support import binary, run_bridge, tmpdir
+
+from platoon_bridge.server import LocalServer
+
+TOOLS = Path(os.environ.get("SUMO_HOME", "/usr/share/sumo")) / "tools"   # randomTrips.py
+
+
+def generated(d: Path, period: str, *netgenerate: str) -> Path:
+    """A netgenerate network in ``d`` with randomTrips' traffic of SUMO's default vType (fixed
+    seeds), 600 s at 0.5 s steps; returns the .sumocfg."""
+    d.mkdir(parents=True, exist_ok=True)
+    p = subprocess.run(["netgenerate", *netgenerate, "--no-turnarounds", "-o", str(d / "net.net.xml"),
+                        "--no-warnings"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    p = subprocess.run([sys.executable, str(TOOLS / "randomTrips.py"), "-n", str(d / "net.net.xml"),
+                        "-o", str(d / "trips.xml"), "-p", period, "-e", "400", "--seed", "7",
+                        "--fringe-factor", "5", "--trip-attributes",
+                        'departLane="best" departSpeed="max"'], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    cfg = d / "run.sumocfg"
+    cfg.write_text("""<configuration>
+    <input><net-file value="net.net.xml"/><route-files value="trips.xml"/></input>
+    <time><begin value="0"/><end value="600"/><step-length value="0.5"/></time>
+    <processing><time-to-teleport value="300"/></processing>
+</configuration>
+""")
+    return cfg
+
+
+class NullTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.srv = LocalServer(model="sumo-idm", binary=binary()).start()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.srv.stop()
+
+    def null(self, cfg: Path, name: str) -> dict:
+        out = tmpdir(f"null-{name}")
+        p = run_bridge("null", "--config", str(cfg), "--server", self.srv.address,
+                       "--design", "sumo", "--out", str(out))
+        print(f"\n{name}:\n{p.stdout.strip()}", file=sys.stderr)
+        self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
+        r = json.loads((out / "null.json").read_text())
+        self.assertEqual(r["bridge_summary"]["model"], "sumo-idm")
+        self.assertEqual(r["seeds"], 5)
+        by = {row["measure"]: row for row in r["rows"]}
+        # Every vehicle was driven through the server, and it did drive some of them.
+        self.assertGreater(by["inserted"]["bridge"], 100)
+        self.assertGreater(r["bridge_summary"]["commanded_vehicle_steps"], 1000)
+        self.assertTrue(all(row["passed"] for row in r["rows"]), r["rows"])
+        return r
+
+    def test_null_on_a_signalised_grid(self):
+        self.null(generated(tmpdir("null-grid-net"), "1.0", "--grid", "--grid.number", "3",
+                            "--grid.length", "200", "--default.lanenumber", "2",
+                            "--default-junction-type", "traffic_light"), "grid")
+
+    def test_null_on_priority_junctions(self):
+        self.null(generated(tmpdir("null-prio-net"), "1.0", "--rand", "--rand.iterations", "40",
+                            "--seed", "5", "--default.lanenumber", "1", "--default.speed", "16.67",
+                            "--default-junction-type", "priority"), "priority")
+
+
+class Shares(unittest.TestCase):
+    """summary.json's share accounting where the answer is known."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.srv = LocalServer(model="int-lstm", binary=binary()).start()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.srv.stop()
+
+    def scenario(self, config: str, *extra: str) -> dict:
+        out = tmpdir(f"shares-{Path(config).stem}-{'-'.join(extra)}")
+        p = run_bridge("scenario", "--config", config, "--server", self.srv.address, *extra,
+                       "--out", str(out))
+        self.assertEqual(p.returncode, 0, p.stderr[-3000:])
+        print(f"\n{config} {extra}: {p.stdout.strip()}", file=sys.stderr)
+        s = json.loads((out / "summary.json").read_text())
+        shares = sum(s[f"{k}_vehicle_steps"] for k in
+                     ("learned", "blended", "out_of_domain", "free_road", "junction"))
+        self.assertEqual(shares, s["driven_vehicle_steps"], "the shares partition the steps")
+        self.assertEqual(sum(v["learned_vehicle_steps"] for v in s["shares_by_vtype"].values()),
+                         s["learned_vehicle_steps"])
+        return s
+
+    def lone_car(self) -> str:
+        """One driven car alone on a straight 3 km road: a free road all the way."""
+        d = tmpdir("lone-car")
+        (d / "n.nod.xml").write_text('<nodes><node id="a" x="0" y="0"/>'
+                                     '<node id="b" x="3000" y="0"/></nodes>')
+        (d / "n.edg.xml").write_text('<edges><edge id="ab" from="a" to="b" numLanes="1" '
+                                     'speed="25"/></edges>')
+        p = subprocess.run(["netconvert", "-n", "n.nod.xml", "-e", "n.edg.xml", "-o",
+                            "net.net.xml", "--no-warnings"], cwd=d, capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        (d / "r.rou.xml").write_text(
+            '<routes><vType id="car" accel="2.6" decel="4.5"><param key="platoon.driven" '
+            'value="true"/></vType><route id="r" edges="ab"/><vehicle id="v" type="car" '
+            'route="r" depart="0" departSpeed="0"/></routes>')
+        (d / "run.sumocfg").write_text(
+            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
+            '</input><time><end value="100"/><step-length value="0.5"/></time></configuration>')
+        return str(d / "run.sumocfg")
+
+    def test_free_road_is_all_free_road(self):
+        for design in ("bridge", "sumo"):
+            s = self.scenario(self.lone_car(), "--design", design)
+            self.assertGreater(s["driven_vehicle_steps"], 100)
+            self.assertEqual(s["free_road_vehicle_steps"], s["driven_vehicle_steps"], design)
+
+    def test_jam_on_the_ring_is_learned(self):
+        # 22 cars on 230 m: every car has a leader at a jam's spacing, inside the shipped
+        # model's domain (congested I-80): the bridge design drives every step learned.
+        s = self.scenario("ring", "--end", "300")
+        self.assertEqual(s["design"], "bridge")
+        self.assertEqual(s["learned_vehicle_steps"], s["driven_vehicle_steps"])
+        # In the sumo design the ring's junctions (one per edge) are SUMO's when near.
+        t = self.scenario("ring", "--end", "300", "--design", "sumo")
+        self.assertEqual(t["collisions"], 0)
+        self.assertEqual(t["learned_vehicle_steps"] + t["junction_vehicle_steps"],
+                         t["driven_vehicle_steps"])
+        self.assertGreater(t["learned_vehicle_steps"], 0.7 * t["driven_vehicle_steps"])
+
+
+if __name__ == "__main__":
+    unittest.main()
