@@ -77,7 +77,7 @@ def _session(a, client_name: str, dt: float, drop_in: bool = False):
             # In the ``sumo`` design SUMO keeps the safety rules; the server keeps the model's.
             session = client.open_session(
                 dt, client_name=client_name, safety=safety or None, drop_in=drop_in,
-                simulator_keeps_safety=drop_in and getattr(a, "design", "bridge") == "sumo")
+                simulator_keeps_safety=drop_in and getattr(a, "design", "sumo") == "sumo")
             try:
                 yield session
             finally:
@@ -90,7 +90,7 @@ def _session(a, client_name: str, dt: float, drop_in: bool = False):
 
 
 def _design_args(p) -> None:
-    p.add_argument("--design", choices=("bridge", "sumo"), default="bridge",
+    p.add_argument("--design", choices=("bridge", "sumo"), default="sumo",
                    help="bridge: driven vehicles under speed mode 0, junctions, signals, stops and "
                         "lanes kept by the bridge's own rules (the shipped suite's gate); sumo: "
                         "SUMO keeps every rule (speed mode 27: the model commands the speed "

@@ -188,13 +188,16 @@ class ScenarioResult:
     sumo_changed_by_vtype: dict = field(default_factory=dict)
     # Answers the server's frame changed (its limits; in the bridge design also its safe speed).
     server_limited: int = 0
+    # Vehicle-steps above the allowed speed that ended a step the model commanded (sumo design;
+    # the others ended a step SUMO's own model drove).
+    commanded_speed_violations: int = 0
     design: str = "bridge"
 
 
 def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None = None,
         use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=None,
         record: bool = True, leader_length_as: float | None = None,
-        sumo_args: list[str] | None = None, design: str = "bridge",
+        sumo_args: list[str] | None = None, design: str = "sumo",
         twin: bool = False) -> ScenarioResult:
     """Runs ``cfg``; ``session=None`` leaves every vehicle to SUMO (the baseline), measured alike.
     ``design``: ``bridge`` (speed mode 0, the bridge's rules) or ``sumo`` (SUMO keeps its rules,
@@ -1548,6 +1551,7 @@ def summary(res: ScenarioResult) -> dict:
         "collision_events": res.collisions[:100], "teleports": res.teleports,
         "observed_vehicle_steps": res.observed_steps,
         "speed_limit_violations": res.speed_violations,
+        "speed_limit_violations_commanded": res.commanded_speed_violations,
         "max_over_allowed_mps": max(res.max_over_allowed, 0.0),
         "red_light_violations": len(res.red_light_violations),
         "red_light_events": res.red_light_violations[:100],

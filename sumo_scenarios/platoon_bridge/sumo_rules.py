@@ -230,6 +230,23 @@ def _planning_distance(v: float, accel: float, decel: float, tau: float, dt: flo
     return vmax * (dt + tau) + vmax * vmax / (2.0 * decel) + PLANNING_MARGIN_M
 
 
+def _stop_within(V, vid: str, lane: str, pos: float, reach: float, with_stops: set) -> bool:
+    """Whether the vehicle's next ``<stop>`` is within ``reach`` m (or it is stopped): SUMO then
+    drives it — a commanded speed would replace SUMO's stop speed (``processNextStop`` acts
+    before the TraCI speed in ``MSCFModel::finalizeSpeed``)."""
+    nxt = V.getStops(vid, 1)
+    if not nxt:
+        with_stops.discard(vid)
+        return False
+    if V.isStopped(vid):
+        return True
+    st = nxt[0]
+    if st.lane == lane:
+        return st.endPos - pos < reach
+    d = V.getDrivingDistance(vid, st.lane.rsplit("_", 1)[0], st.endPos)
+    return 0.0 <= d < reach
+
+
 def _subscribe(V, tc, vid: str, observed: bool, extra: tuple) -> None:
     """One variable subscription per vehicle, read for all at once each step."""
     if observed:
@@ -289,6 +306,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     edge_of: dict[str, str] = {}
     commanded: dict[str, float] = {}   # driven vehicle → the speed commanded for this step
     yielding: dict[str, float] = {}    # driven vehicle SUMO drives → the model's speed for it
+    last_commanded: dict[str, float] = {}
+    with_stops: set[str] = set()       # driven vehicles with a <stop> still ahead
     lanes = _LaneInfo(L)
     E, TL = sumo.t.edge, sumo.t.trafficlight
     with sumo.guard("network"):
@@ -338,6 +357,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     start_x[vid] = edge_start.get(V.getRoadID(vid), 0.0) + V.getLanePosition(vid)
                 subscribe(vid, tid in observed, extra)
                 start_watching(vid, tid)
+                if vid in ctrl and V.getStops(vid, 1):
+                    with_stops.add(vid)
                 if vid in ctrl:
                     res.driven_vehicles += 1
             gone = list(S.getArrivedIDList()) + list(S.getStartingTeleportIDList())
@@ -349,6 +370,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 edge_of.pop(vid, None)
                 commanded.pop(vid, None)
                 yielding.pop(vid, None)
+                with_stops.discard(vid)
                 watched.pop(vid, None)
                 if ctrl.pop(vid, 0) is None:
                     n = idmap.end(vid)
@@ -361,6 +383,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 tid = type_of.get(vid)
                 if tid is not None:
                     start_watching(vid, tid)
+                    if vid in ctrl and V.getStops(vid, 1):
+                        with_stops.add(vid)
             for c in S.getCollisions():
                 key = (c.collider, c.victim)
                 if key not in seen_collisions:
@@ -430,7 +454,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 if v is None or yielding[vid] < v - YIELD_TOLERANCE:
                     del yielding[vid]   # the model is the slower one again: it commands
             res.commanded_steps += len(commanded)
-            commanded = {}
+            last_commanded, commanded = commanded, {}
             drive = bool(ctrl) and driver.driving
             rows: list[tuple] = []   # one per driven vehicle, the request's columns
             names: list[str] = []
@@ -451,6 +475,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 # (Not in the step a teleport put it back: SUMO sets that speed.)
                 if over > SPEED_TOLERANCE and vid not in teleported:
                     res.speed_violations += 1
+                    if vid in last_commanded:
+                        res.commanded_speed_violations += 1
                     if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
                         log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "
                             f"{allowed:.2f} m/s on {lane}")
@@ -513,9 +539,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     lv, sp, ll, ldecel = v, 0.0, no_leader_length, decel
                 # Who drives this step: the model behind a leader on its way, SUMO on a free
                 # road and where a junction is within the distance SUMO plans its approach over.
-                if not has:
+                reach = _planning_distance(v, accel, decel, tau, dt)
+                if vid in with_stops and _stop_within(V, vid, lane, pos, reach, with_stops):
+                    who.append("junction")   # a stop: SUMO drives it in and out
+                elif not has:
                     who.append("free_road")
-                elif lane[0] == ":" or to_end < _planning_distance(v, accel, decel, tau, dt):
+                elif lane[0] == ":" or to_end < reach:
                     who.append("junction")
                 else:
                     who.append("")

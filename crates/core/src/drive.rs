@@ -988,9 +988,13 @@ mod tests {
             v = next;
         }
         assert!(v > 13.5, "reaches the allowed speed: {v}");
-        // A stop line closer than 1 cm: standing; a far one: hardly any effect.
+        // A stop line closer than 1 cm: standing, as far as emergencyDecel allows.
         s.stop_distance = Some(Metres(0.005));
+        let at_line = sumo_idm_speed(&s, Seconds(0.5), SUMO_IDM_STEPPING);
+        assert!((at_line - (v - 9.0 * 0.5)).abs() < 1e-12, "{at_line}");
+        s.input.speed = MetresPerSecond(2.0);
         assert_eq!(sumo_idm_speed(&s, Seconds(0.5), SUMO_IDM_STEPPING), 0.0);
+        s.input.speed = MetresPerSecond(v);
         s.stop_distance = Some(Metres(5.0));
         let near = sumo_idm_speed(&s, Seconds(0.5), SUMO_IDM_STEPPING);
         assert!(

@@ -603,8 +603,13 @@ mod tests {
     #[test]
     fn sumo_idm_answers_sumos_idm_per_vehicle() {
         let t = Instant::now();
-        let mut s = drop_in_session(0.5);
-        s.model = Arc::new(ServedModel::new(Arc::new(platoon_core::SumoIdm)));
+        let base = drop_in_session(0.5);
+        let mut s = Session::new(
+            "s".into(),
+            Arc::new(ServedModel::new(Arc::new(platoon_core::SumoIdm))),
+            base.opts,
+            base.metrics.clone(),
+        );
         let mut r = request(0, &[1, 2]);
         r.allowed_speed_mps = vec![13.89, 30.0];
         r.max_accel_mps2 = vec![2.6, 1.0];
