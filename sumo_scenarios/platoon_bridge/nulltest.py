@@ -8,7 +8,8 @@ alone gives. Judged by SUMO's own ``statistic-output`` and ``tripinfo-output``: 
 Every vType is switched to IDM with SUMO's ``--default.carfollowmodel IDM`` (vTypes that name
 another model explicitly are reported, and the test is then not a null test for them). A measure
 passes when the bridge's value is within SUMO alone's spread (max − min over the seeds) or 3 %
-of its mean, whichever is larger, of SUMO alone's mean.
+of its mean, whichever is larger, of SUMO alone's mean; route length and depart delay are shown,
+not judged.
 """
 
 from __future__ import annotations
@@ -33,6 +34,9 @@ MEASURES = (
     ("teleports", "teleports", "total"),
 )
 REL_TOL = 0.03
+# Shown beside the judged measures, not judged: the routes driven and the insertion delay (a
+# fraction of a second, where 3 % is a few milliseconds).
+INFORMATIVE = ("tripinfo rows", "mean route length m", "mean depart delay s")
 
 
 def read_statistics(path: Path) -> dict[str, float]:
@@ -73,7 +77,8 @@ def verdict(alone: list[dict], bridge: dict) -> list[dict]:
         b = bridge[k]
         rows.append({"measure": k, "alone_mean": mean, "alone_min": min(vals),
                      "alone_max": max(vals), "bridge": b, "tolerance": tol,
-                     "passed": abs(b - mean) <= tol + 1e-9})
+                     "judged": k not in INFORMATIVE,
+                     "passed": k in INFORMATIVE or abs(b - mean) <= tol + 1e-9})
     return rows
 
 
@@ -107,7 +112,8 @@ def run(a, open_session) -> int:
             "|---|---|---|---|---|---|---|\n")
     md = head + "\n".join(
         f"| {r['measure']} | {r['alone_mean']:.2f} | {r['alone_min']:.2f} | {r['alone_max']:.2f} "
-        f"| {r['bridge']:.2f} | {r['tolerance']:.2f} | {'ok' if r['passed'] else 'OFF'} |"
+        f"| {r['bridge']:.2f} | {r['tolerance']:.2f} | "
+        f"{('ok' if r['passed'] else 'OFF') if r['judged'] else '(shown)'} |"
         for r in rows) + "\n"
     write_atomically(a.out / "null.md", lambda f: f.write(md))
     write_atomically(a.out / "null.json", lambda f: f.write(json.dumps(

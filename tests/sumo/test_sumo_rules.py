@@ -131,7 +131,7 @@ class Shares(unittest.TestCase):
     def test_jam_on_the_ring_is_learned(self):
         # 22 cars on 230 m: every car has a leader at a jam's spacing, inside the shipped
         # model's domain (congested I-80): the bridge design drives every step learned.
-        s = self.scenario("ring", "--end", "300")
+        s = self.scenario("ring", "--end", "300", "--design", "bridge")
         self.assertEqual(s["design"], "bridge")
         self.assertEqual(s["learned_vehicle_steps"], s["driven_vehicle_steps"])
         # In the sumo design the ring's junctions (one per edge) are SUMO's when near.
