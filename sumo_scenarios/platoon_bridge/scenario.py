@@ -109,6 +109,33 @@ def _cfg_value(cfg: Path, key: str) -> str | None:
     return None
 
 
+def vtype_steppings(cfg: Path) -> dict[str, float]:
+    """Each vType's SUMO IDM ``stepping`` (s) as its files set it (``stepping="…"`` or a
+    ``<carFollowing-IDM stepping="…"/>`` child), read from the configuration's route and
+    additional files: TraCI does not report it, and the served ``sumo-idm`` model must sub-step
+    as SUMO does. vTypes that do not set it are absent (SUMO's default, 0.25 s)."""
+    out = {}
+    for key in ("additional-files", "route-files"):
+        for f in (_cfg_value(cfg, key) or "").split(","):
+            if not f.strip():
+                continue
+            try:
+                root = ET.parse((cfg.parent / f.strip()).resolve()).getroot()
+            except (OSError, ET.ParseError):
+                continue   # SUMO reports a broken file itself
+            for el in root.iter("vType"):
+                v = el.get("stepping")
+                for c in el:
+                    if c.tag.startswith("carFollowing-") and c.get("stepping"):
+                        v = c.get("stepping")
+                if v:
+                    try:
+                        out[el.get("id")] = float(v)
+                    except ValueError:
+                        pass   # SUMO refuses the file itself
+    return out
+
+
 def _lefthand(cfg: Path) -> bool:
     """Whether the configuration's network drives on the left (``<net lefthand="true">``);
     False when the network cannot be read here (SUMO reports that itself)."""
@@ -1192,6 +1219,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     sumo_held: set[str] = set()   # driven vehicles SUMO drives into and through a stop
     driver = ServerDriver(sumo, session, dt, on_server_loss, log,
                           "SUMO's own model drives them from now on")
+    steppings = (vtype_steppings(cfg)
+                 if session is not None and session.model.kind == "sumo-idm" else None)
     t0 = time.perf_counter()
     with sumo.guard("network"):
         loop = _loop_offsets(E, L)
@@ -1502,7 +1531,10 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                                     "leader_decel_mps2": req["ldecel"],
                                     "stop_distance_m": req["stop"],
                                     "pass_distance_m": req["pass_d"],
-                                    "pass_time_s": req["pass_t"]})
+                                    "pass_time_s": req["pass_t"],
+                                    **({"idm_stepping_s": [steppings.get(type_of[n], 0.25)
+                                                           for n in names]}
+                                       if steppings is not None else {})})
             if not answer:
                 res.server_lost = driver.lost
                 ctrl, ctrl_set = [], set()

@@ -50,12 +50,15 @@ from .controller import ServerDriver
 from .errors import UsageError
 from .scenario import (FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES,
                        SPEED_TOLERANCE, STOP_BELOW, ScenarioResult, _cfg_value, _loop_offsets,
-                       _Types)
+                       _Types, vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
 
 COMMAND_TOLERANCE = 1e-6  # m/s between commanded and resulting speed before SUMO "changed" it
 YIELD_TOLERANCE = 1e-3    # m/s by which SUMO's own speed must be lower before SUMO drives
-PLANNING_MARGIN_M = 10.0  # m added to the planning distance of a junction approach
+# s SUMO keeps a vehicle it took over for its lane changer's request: the request is renewed each
+# step while a merge is under way, and handing back at once lost it every other step.
+YIELD_HOLD_S = float(__import__("os").environ.get("PLATOON_YIELD_HOLD_S", "2.0"))
+PLANNING_MARGIN_M = float(__import__("os").environ.get("PLATOON_PLAN_MARGIN", "10.0"))  # m added to the planning distance of a junction approach
 # Speed mode of a commanded vehicle: SUMO's safe speed (1), max accel (2), right of way (8) and
 # braking at red (16), *without* max decel (4): with bit 4 SUMO holds a commanded speed at
 # v - decel·dt even where its safe speed asks for more (SUMO 1.15, measured: commanded cars ran
@@ -307,6 +310,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     commanded: dict[str, float] = {}   # driven vehicle → the speed commanded for this step
     yielding: dict[str, float] = {}    # driven vehicle SUMO drives → the model's speed for it
     last_commanded: dict[str, float] = {}
+    yield_until: dict[str, float] = {}   # SUMO drives a yielding vehicle at least until then
     with_stops: set[str] = set()       # driven vehicles with a <stop> still ahead
     lanes = _LaneInfo(L)
     E, TL = sumo.t.edge, sumo.t.trafficlight
@@ -330,6 +334,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     driver = ServerDriver(sumo, session, dt, on_server_loss, log,
                           "SUMO's own model drives them from now on")
     shares = res.shares
+    steppings = (vtype_steppings(cfg)
+                 if session is not None and session.model.kind == "sumo-idm" else None)
     t0 = time.perf_counter()
 
     def start_watching(vid: str, tid: str) -> None:
@@ -449,9 +455,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 own = sub[vid].get(tc.VAR_SPEED_WITHOUT_TRACI, v)
                 if 0.0 <= own < v - YIELD_TOLERANCE:
                     yielding[vid] = cmd
+                    yield_until[vid] = now + YIELD_HOLD_S
             for vid in [x for x, want in yielding.items() if x not in commanded]:
                 v = speeds.get(vid)
-                if v is None or yielding[vid] < v - YIELD_TOLERANCE:
+                if v is None or (yielding[vid] < v - YIELD_TOLERANCE
+                                 and now >= yield_until.get(vid, 0.0) - 1e-9):
                     del yielding[vid]   # the model is the slower one again: it commands
             res.commanded_steps += len(commanded)
             last_commanded, commanded = commanded, {}
@@ -566,7 +574,10 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                                 "max_accel_mps2": req["accel"], "decel_mps2": req["decel"],
                                 "emergency_decel_mps2": req["edecel"],
                                 "min_gap_m": req["mingap"], "time_headway_s": req["tau"],
-                                "leader_decel_mps2": req["ldecel"]})
+                                "leader_decel_mps2": req["ldecel"],
+                                **({"idm_stepping_s": [steppings.get(type_of[n], 0.25)
+                                                       for n in names]}
+                                   if steppings is not None else {})})
             if r is None:
                 res.server_lost = driver.lost
                 with sumo.guard("handing vehicles back to SUMO"):

@@ -23,6 +23,7 @@ pub struct DropInColumns {
     stop_distance_m: Vec<f64>,
     pass_distance_m: Vec<f64>,
     pass_time_s: Vec<f64>,
+    idm_stepping_s: Vec<f64>,
 }
 
 impl DropInColumns {
@@ -40,11 +41,12 @@ impl DropInColumns {
             stop_distance_m: take(&mut req.stop_distance_m),
             pass_distance_m: take(&mut req.pass_distance_m),
             pass_time_s: take(&mut req.pass_time_s),
+            idm_stepping_s: take(&mut req.idm_stepping_s),
         }
     }
 
     /// The arrays, by their proto names, with the rule each value must meet.
-    fn columns(&self) -> [(&'static str, &[f64], Rule); 10] {
+    fn columns(&self) -> [(&'static str, &[f64], Rule); 11] {
         [
             ("allowed_speed_mps", &self.allowed_speed_mps, Rule::Positive),
             ("max_accel_mps2", &self.max_accel_mps2, Rule::Positive),
@@ -68,6 +70,7 @@ impl DropInColumns {
                 Rule::NonNegativeOrInf,
             ),
             ("pass_time_s", &self.pass_time_s, Rule::PositiveOrInf),
+            ("idm_stepping_s", &self.idm_stepping_s, Rule::Positive),
         ]
     }
 }
@@ -181,6 +184,13 @@ impl DropInColumns {
             },
             limits,
         }
+    }
+}
+
+impl DropInColumns {
+    /// Vehicle `i`'s SUMO IDM sub-step length (the sumo-idm model's), default 0.25 s.
+    pub(crate) fn idm_stepping(&self, i: usize) -> Seconds {
+        at(&self.idm_stepping_s, i).map_or(platoon_core::drive::SUMO_IDM_STEPPING, Seconds)
     }
 }
 

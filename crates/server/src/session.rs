@@ -302,7 +302,8 @@ impl Session {
                 let d = if sumo_idm {
                     // The null model: SUMO's IDM itself, at full weight, without any frame.
                     let v = sit.input.speed.get();
-                    let next = drive::sumo_idm_speed(sit, self.opts.dt, drive::SUMO_IDM_STEPPING);
+                    let stepping = batch.drop_in.idm_stepping(i);
+                    let next = drive::sumo_idm_speed(sit, self.opts.dt, stepping);
                     let a = (next - v) / dt;
                     drive::Decision {
                         accel: MetresPerSecondSquared(a),
