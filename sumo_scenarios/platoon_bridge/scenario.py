@@ -80,8 +80,8 @@ FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "telepo
 # Who drove a driven vehicle-step (summary's share accounting): the learned model at full
 # weight, blended with the fallback, the fallback alone behind a leader or stop point (outside
 # the model's domain), the free-road law (no leader, no stop point), and — in the ``sumo``
-# design only — SUMO's own model approaching a junction.
-SHARES = ("learned", "blended", "out_of_domain", "free_road", "junction")
+# design only — SUMO's own model approaching a junction or a stop, or in a merge.
+SHARES = ("learned", "blended", "out_of_domain", "free_road", "approach")
 DESIGNS = ("bridge", "sumo")
 
 
@@ -1620,7 +1620,8 @@ def _count_shares(res: ScenarioResult, names, type_of, answer, has, stop) -> Non
 def _share_summary(res: ScenarioResult) -> dict:
     """Who drove the driven vehicle-steps (those the server answered), partitioned: the learned
     model at full weight, blended with the fallback, the fallback alone with a leader (outside
-    the model's domain), SUMO's own model on a free road, SUMO's own model approaching a junction;
+    the model's domain), SUMO's own model on a free road, SUMO's own model approaching a junction
+    or a stop or in a merge;
     and how often the safety layer changed a commanded speed — SUMO (``sumo`` design: its safe
     speed, limits ahead, lane-change cooperation; commanded against resulting speed) or the
     server's frame before sending it (its vehicle limits; in the ``bridge`` design also its safe
@@ -1661,7 +1662,7 @@ def shares_line(s: dict) -> str:
     changed = 100.0 * s["safety_changed_vehicle_steps"] / cmd if cmd else 0.0
     return (f"learned {pct['learned']:.1f} %, blended {pct['blended']:.1f} %, outside the "
             f"domain {pct['out_of_domain']:.1f} %, free road (SUMO) {pct['free_road']:.1f} %, "
-            f"junction (SUMO) {pct['junction']:.1f} % of {n} driven vehicle-steps; the safety layer "
+            f"approach (SUMO) {pct['approach']:.1f} % of {n} driven vehicle-steps; the safety layer "
             f"changed {changed:.1f} % of {cmd} commands")
 
 

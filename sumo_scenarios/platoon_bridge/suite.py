@@ -97,7 +97,7 @@ def run(a, open_session) -> int:
     head = ("| scenario | driver | mean speed m/s | free-flow speed m/s | max flow veh/h | speed sd "
             "m/s | collisions | teleports | emergency brakings | speed-limit violations | "
             "red-light violations | min bumper gap m | learned % | blended % | outside the "
-            "domain % | free road % | junction % | SUMO changed % |\n"
+            "domain % | free road % | approach % | SUMO changed % |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     md = ("Drop-in suite: the vehicles of the marked vTypes driven by the server (learned) and by "
           "SUMO's own model, same scenario and seed. Measures over every vehicle (mean speed, "

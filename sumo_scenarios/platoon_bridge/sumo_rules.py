@@ -57,8 +57,8 @@ COMMAND_TOLERANCE = 1e-6  # m/s between commanded and resulting speed before SUM
 YIELD_TOLERANCE = 1e-3    # m/s by which SUMO's own speed must be lower before SUMO drives
 # s SUMO keeps a vehicle it took over for its lane changer's request: the request is renewed each
 # step while a merge is under way, and handing back at once lost it every other step.
-YIELD_HOLD_S = float(__import__("os").environ.get("PLATOON_YIELD_HOLD_S", "2.0"))
-PLANNING_MARGIN_M = float(__import__("os").environ.get("PLATOON_PLAN_MARGIN", "10.0"))  # m added to the planning distance of a junction approach
+YIELD_HOLD_S = 2.0
+PLANNING_MARGIN_M = 10.0  # m added to the planning distance of a junction approach
 # Speed mode of a commanded vehicle: SUMO's safe speed (1), max accel (2), right of way (8) and
 # braking at red (16), *without* max decel (4): with bit 4 SUMO holds a commanded speed at
 # v - decel·dt even where its safe speed asks for more (SUMO 1.15, measured: commanded cars ran
@@ -178,12 +178,39 @@ class _LaneInfo:
         self.L = L
         self.len: dict[str, float] = {}
         self.minor: dict[str, bool] = {}
+        self.merge: dict[str, bool] = {}
 
     def length(self, lane: str) -> float:
         n = self.len.get(lane)
         if n is None:
             n = self.len[lane] = self.L.getLength(lane)
         return n
+
+    def merge_zone(self, lane: str) -> bool:
+        """Whether ``lane`` ends where a lane beside it goes on (a lane drop, an acceleration
+        lane), or lies beside such a lane: where SUMO's lane changer merges vehicles and asks
+        their neighbours to make room."""
+        m = self.merge.get(lane)
+        if m is None:
+            edge, _, idx = lane.rpartition("_")
+            m = False
+            if edge and edge[0] != ":" and idx.isdigit():
+                n = self._lanes_of(edge)
+                ends = [not self.L.getLinks(f"{edge}_{i}") for i in range(n)]
+                if any(ends) and not all(ends):
+                    i = int(idx)
+                    m = any(ends[j] for j in (i - 1, i, i + 1) if 0 <= j < n)
+            self.merge[lane] = m
+        return m
+
+    def _lanes_of(self, edge: str) -> int:
+        n = 0
+        while True:
+            try:
+                self.L.getLength(f"{edge}_{n}")
+            except Exception:   # libsumo's TraCIException: no such lane
+                return n
+            n += 1
 
     def yields(self, lane: str) -> bool:
         m = self.minor.get(lane)
@@ -548,12 +575,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 # Who drives this step: the model behind a leader on its way, SUMO on a free
                 # road and where a junction is within the distance SUMO plans its approach over.
                 reach = _planning_distance(v, accel, decel, tau, dt)
-                if vid in with_stops and _stop_within(V, vid, lane, pos, reach, with_stops):
-                    who.append("junction")   # a stop: SUMO drives it in and out
+                if lanes.merge_zone(lane):
+                    who.append("approach")   # a merge: SUMO's lane changer drives it
+                elif vid in with_stops and _stop_within(V, vid, lane, pos, reach, with_stops):
+                    who.append("approach")   # a stop: SUMO drives it in and out
                 elif not has:
                     who.append("free_road")
                 elif lane[0] == ":" or to_end < reach:
-                    who.append("junction")
+                    who.append("approach")   # a junction
                 else:
                     who.append("")
                 rows.append((idmap.get(vid), v, lv, sp, ll, has, max(allowed, 1e-3), accel,
@@ -616,7 +645,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         by_type = res.sumo_changed_by_vtype.setdefault(type_of[name], {})
                         by_type["yield"] = by_type.get("yield", 0) + 1
                         res.commanded_steps += 1
-                        V.setSpeed(name, -1)
+                        if name in driver.commanding:
+                            V.setSpeed(name, -1)
+                            V.setSpeedMode(name, 31)
+                            if type_of[name] in twins:
+                                V.setType(name, type_of[name])
+                            driver.commanding.discard(name)
                         continue
                     if name not in driver.commanding:
                         V.setSpeedMode(name, SPEED_MODE)

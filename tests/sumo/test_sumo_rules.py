@@ -97,7 +97,7 @@ class Shares(unittest.TestCase):
         print(f"\n{config} {extra}: {p.stdout.strip()}", file=sys.stderr)
         s = json.loads((out / "summary.json").read_text())
         shares = sum(s[f"{k}_vehicle_steps"] for k in
-                     ("learned", "blended", "out_of_domain", "free_road", "junction"))
+                     ("learned", "blended", "out_of_domain", "free_road", "approach"))
         self.assertEqual(shares, s["driven_vehicle_steps"], "the shares partition the steps")
         self.assertEqual(sum(v["learned_vehicle_steps"] for v in s["shares_by_vtype"].values()),
                          s["learned_vehicle_steps"])
@@ -137,7 +137,7 @@ class Shares(unittest.TestCase):
         # In the sumo design the ring's junctions (one per edge) are SUMO's when near.
         t = self.scenario("ring", "--end", "300", "--design", "sumo")
         self.assertEqual(t["collisions"], 0)
-        self.assertEqual(t["learned_vehicle_steps"] + t["junction_vehicle_steps"],
+        self.assertEqual(t["learned_vehicle_steps"] + t["approach_vehicle_steps"],
                          t["driven_vehicle_steps"])
         self.assertGreater(t["learned_vehicle_steps"], 0.7 * t["driven_vehicle_steps"])
 

@@ -271,6 +271,25 @@ mod tests {
 
     /// The pass point reaches the situation only where both values are finite.
     #[test]
+    fn idm_stepping_is_positive_and_defaults_to_sumos() {
+        let bad = StepRequest {
+            idm_stepping_s: vec![0.5, 0.0],
+            ..Default::default()
+        };
+        let e = cols(bad).validate(2).unwrap_err().to_string();
+        assert!(e.contains("idm_stepping_s[1] = 0"), "{e}");
+        let c = cols(StepRequest {
+            idm_stepping_s: vec![0.5],
+            ..Default::default()
+        });
+        assert_eq!(c.idm_stepping(0), Seconds(0.5));
+        assert_eq!(
+            cols(StepRequest::default()).idm_stepping(0),
+            platoon_core::drive::SUMO_IDM_STEPPING
+        );
+    }
+
+    #[test]
     fn pass_point_needs_distance_and_time() {
         let req = StepRequest {
             pass_distance_m: vec![12.0, f64::INFINITY, 5.0],
