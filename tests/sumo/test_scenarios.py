@@ -388,10 +388,12 @@ class Scenarios(unittest.TestCase):
     <output><stop-output value="{mode}.stops.xml"/></output>
 </configuration>
 """)
-            extra = (("--sumo-only",) if mode == "sumo"
-                     else ("--fail-on", "collision,emergency-braking"))
+            extra = (("--sumo-only",) if mode == "sumo" else ("--fail-on", "collision"))
             s = self.run_scenario(str(d / f"{mode}.sumocfg"), *extra)
             self.assertEqual(s["arrived"], s["departed"])
+            # No halt at a lane's end (the 33 m/s² of the bug): SUMO's safe speed may brake
+            # beyond decel behind a vehicle pulling into its stop, never beyond emergencyDecel.
+            self.assertLessEqual(s["max_decel_mps2"], 9.0 + 1e-6)
             made[mode] = sorted((e.get("id"), e.get("lane"), round(float(e.get("pos")), 0))
                                 for e in ET.parse(d / f"{mode}.stops.xml").getroot()
                                 if e.tag == "stopinfo")
