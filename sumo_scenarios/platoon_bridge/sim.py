@@ -85,7 +85,15 @@ class Sumo:
 
     def step(self) -> None:
         with self.guard("simulationStep"):
-            self.t.simulationStep()
+            self._step()
+
+    @property
+    def _step(self):
+        # libsumo's simulationStep() also collects every subscription result of every domain
+        # into a list it returns (TraCI's interface), which the bridge reads once itself: with
+        # a subscription per vehicle that doubled the cost of reading them (a 1,667-vehicle
+        # city grid: 4.3 s of 33 s). Its plain step does the step alone.
+        return getattr(self.t, "_libsumo_step", None) or self.t.simulationStep
 
     def close(self) -> None:
         if self.started:

@@ -277,20 +277,47 @@ def _stop_within(V, vid: str, lane: str, pos: float, reach: float, with_stops: s
     return 0.0 <= d < reach
 
 
-def _subscribe(V, tc, vid: str, observed: bool, extra: tuple) -> None:
-    """One variable subscription per vehicle, read for all at once each step."""
-    if observed:
-        # libsumo: the leader's subscription (with its distance), then the rest, which adds to it.
-        V.subscribeLeader(vid, LOOKAHEAD)
-        V.subscribe(vid, (tc.VAR_SPEED, tc.VAR_TYPE, tc.VAR_ALLOWED_SPEED, tc.VAR_LANE_ID,
-                          tc.VAR_LANEPOSITION, tc.VAR_SPEED_WITHOUT_TRACI) + extra)
-    else:
-        V.subscribe(vid, (tc.VAR_SPEED, tc.VAR_TYPE) + extra)
+class _Getters:
+    """What ``getAllSubscriptionResults`` would answer, read with plain libsumo getters: every
+    vehicle's speed (and road or position, for flows and the time-space diagram), and for the
+    vehicles of ``observed`` what the model and the measures need."""
+
+    def __init__(self, V, tc, position: bool, distance: bool, road: bool):
+        self.V, self.tc = V, tc
+        self.observed: set[str] = set()
+        self.position, self.distance, self.road = position, distance, road
+
+    def read(self) -> dict:
+        V, tc = self.V, self.tc
+        speed, leader, allowed = V.getSpeed, V.getLeader, V.getAllowedSpeed
+        lane, lane_pos, own = V.getLaneID, V.getLanePosition, V.getSpeedWithoutTraCI
+        observed = self.observed
+        out = {}
+        for vid in V.getIDList():
+            r = {tc.VAR_SPEED: speed(vid)}
+            if vid in observed:
+                r[tc.VAR_LEADER] = leader(vid, LOOKAHEAD)
+                r[tc.VAR_ALLOWED_SPEED] = allowed(vid)
+                r[tc.VAR_LANE_ID] = lane(vid)
+                r[tc.VAR_LANEPOSITION] = lane_pos(vid)
+                r[tc.VAR_SPEED_WITHOUT_TRACI] = own(vid)
+            if self.road:
+                r[tc.VAR_ROAD_ID] = V.getRoadID(vid)
+            if self.position:
+                r[tc.VAR_POSITION] = V.getPosition(vid)
+            if self.distance:
+                r[tc.VAR_DISTANCE] = V.getDistance(vid)
+            out[vid] = r
+        return out
 
 
 def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as, twins):
     import traci.constants as tc
     V, S, T, L = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype, sumo.t.lane
+    E = sumo.t.edge
+    with sumo.guard("network"):
+        ring = _loop_offsets(E, L) is not None
+        per_edge_guess = sum(1 for e in E.getIDList() if not e.startswith(":")) <= 200
     if sumo.use_traci:
         # TraCI's subscribe takes the leader's distance as a parameter of VAR_LEADER.
         def subscribe(vid, observed, extra):
@@ -302,8 +329,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             else:
                 V.subscribe(vid, (tc.VAR_SPEED, tc.VAR_TYPE) + extra)
     else:
+        # libsumo: plain getters, not subscriptions. In-process a call costs well under a
+        # microsecond, while a subscription is evaluated inside simulationStep and converted to
+        # Python dicts (bench, 1000 cars: SUMO's step 21 ms with a subscription per vehicle
+        # against SUMO alone's 5.7, reading 27 ms). The loop reads the same dict either way.
+        getters = _Getters(V, tc, record and not ring, record and ring, not per_edge_guess)
+
         def subscribe(vid, observed, extra):
-            _subscribe(V, tc, vid, observed, extra)
+            if observed:
+                getters.observed.add(vid)
     dt = S.getDeltaT()
     with sumo.guard("reading vTypes"):
         types = list(T.getIDList())
@@ -435,7 +469,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     if entered:
                         res.edge_entries[e] = res.edge_entries.get(e, 0) + entered
                     on_edge[e] = now_on
-            sub = V.getAllSubscriptionResults()
+            sub = V.getAllSubscriptionResults() if sumo.use_traci else getters.read()
             prev_speeds, speeds = speeds, {}
             for vid, r in sub.items():
                 v = r[tc.VAR_SPEED]
