@@ -232,17 +232,18 @@ def cmd_bench(a) -> int:
                      lambda: _session(a, "platoon_bridge bench", bench.STEP_S, drop_in=True),
                      use_traci=a.traci)
     print(f"{'vehicles':>8} {'SUMO alone':>11} {'co-sim':>8} {'ratio':>6} {'floor':>8} {'ratio':>6}"
-          f"   of the co-sim step: {'SUMO step':>9} {'reading':>8} {'gRPC':>7} {'applying':>8}   "
-          f"(ms per step, medians, {rows[0]['backend']})")
+          f"   of the co-sim step: {'SUMO step':>9} {'reading':>8} {'gRPC':>7} {'applying':>8}"
+          f" {'calls/veh':>9}   (ms per step, medians, {rows[0]['backend']})")
     for r in rows:
         print(f"{r['vehicles']:>8} {r['sumo_alone_step_ms']:>11.3f} {r['driven_step_ms']:>8.3f} "
               f"{r['ratio']:>5.2f}× {r['floor_step_ms']:>8.3f} {r['floor_ratio']:>5.2f}×   "
               f"{'':>19}{r['sumo_step_ms']:>9.3f} {r['read_ms']:>8.3f} "
-              f"{r['grpc_ms']:>7.3f} {r['apply_ms']:>8.3f}")
+              f"{r['grpc_ms']:>7.3f} {r['apply_ms']:>8.3f} {r['sumo_calls_per_vehicle_step']:>9.2f}")
     print("ratio: over SUMO alone (its own IDM, simulationStep only) on the same scenario in this "
           "run. floor: the thinnest drop-in loop through libsumo and gRPC (three getters and "
           "setSpeed per vehicle, one Step; none of the bridge's checks or measurements): what "
-          "any Python co-simulation pays here.")
+          "any Python co-simulation pays here. calls/veh: Python calls into SUMO per vehicle and "
+          "step of the co-simulation (counted in a separate 20-step run).")
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         from .output import write_atomically

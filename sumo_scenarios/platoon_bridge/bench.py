@@ -30,6 +30,7 @@ LANES = 6
 _VTYPE = {"length": 4.7, "min_gap": 2.0, "accel": 1.4, "decel": 2.0, "emergency_decel": 9.0,
           "tau": 1.5}
 STEP_S = 0.5  # the bench scenario's step length (the shipped model's dt: one decision per step)
+COUNTED_STEPS = 20  # steps of the run whose calls into SUMO are counted
 
 
 def build(tmp: Path, n: int, steps: int) -> Path:
@@ -134,6 +135,10 @@ def run(sizes: list[int], steps: int, session_factory, use_traci: bool = False, 
                 drv = scenario.run(cfg, s, ["car"], end, use_traci=use_traci, record=False)
             with session_factory() as s:
                 thin = floor(cfg, steps + warmup, s, use_traci)[warmup:]
+            # A short counted run (counting costs time: kept out of the timed one).
+            with session_factory() as s:
+                counted = scenario.run(cfg, s, ["car"], (warmup + COUNTED_STEPS) * STEP_S,
+                                       use_traci=use_traci, record=False, count_calls=True)
         d = drv.step_wall_s[warmup:]
         phases = drv.phase_s[warmup:]
         med_a, med_d, med_f = _median(alone), _median(d), _median(thin)
@@ -145,5 +150,7 @@ def run(sizes: list[int], steps: int, session_factory, use_traci: bool = False, 
                      "read_ms": _median([p[1] for p in phases]) * 1e3,
                      "grpc_ms": _median([p[2] for p in phases]) * 1e3,
                      "apply_ms": _median([p[3] for p in phases]) * 1e3,
+                     "sumo_calls_per_vehicle_step": (counted.sumo_calls / counted.vehicle_steps
+                                                     if counted.vehicle_steps else None),
                      "collisions": len(drv.collisions), "backend": drv.backend})
     return rows

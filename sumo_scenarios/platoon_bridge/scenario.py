@@ -219,13 +219,14 @@ class ScenarioResult:
     # the others ended a step SUMO's own model drove).
     commanded_speed_violations: int = 0
     design: str = "bridge"
+    sumo_calls: int = 0   # Python calls into SUMO (counted runs only: bench)
 
 
 def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None = None,
         use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=None,
         record: bool = True, leader_length_as: float | None = None,
         sumo_args: list[str] | None = None, design: str = "sumo",
-        twin: bool = False) -> ScenarioResult:
+        twin: bool = False, count_calls: bool = False) -> ScenarioResult:
     """Runs ``cfg``; ``session=None`` leaves every vehicle to SUMO (the baseline), measured alike.
     ``design``: ``bridge`` (speed mode 0, the bridge's rules) or ``sumo`` (SUMO keeps its rules,
     :mod:`platoon_bridge.sumo_rules`; ``twin``: its bounding twins). ``sumo_args``: more SUMO
@@ -233,16 +234,18 @@ def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None
     if design == "sumo":
         from . import sumo_rules
         return sumo_rules.run(cfg, session, vtypes, end, use_traci, seed, on_server_loss, log,
-                              record, leader_length_as, sumo_args, twin)
+                              record, leader_length_as, sumo_args, twin, count_calls)
     if design != "bridge":
         raise UsageError(f"--design {design}: one of {', '.join(DESIGNS)}")
     cfg_end = _cfg_value(cfg, "end")
     end = end if end is not None else (float(cfg_end) if cfg_end else 3600.0)
     args = ["-c", str(cfg), "--seed", str(seed), "--end", repr(end), *(sumo_args or [])]
-    sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS)
+    sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS, count_calls=count_calls)
     log = log or (lambda msg: print(msg, file=sys.stderr))
     try:
-        return _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as)
+        res = _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as)
+        res.sumo_calls = sumo.calls
+        return res
     finally:
         sumo.close()
 

@@ -5,6 +5,7 @@ exception is turned into :class:`SumoError`."""
 from __future__ import annotations
 
 import contextlib
+import inspect
 import os
 import shutil
 from pathlib import Path
@@ -44,11 +45,34 @@ def sumo_binary(name: str) -> str:
     return found
 
 
+class _Counted:
+    """A backend module or domain whose function calls are counted in ``counter[0]``
+    (``bench``'s calls per vehicle and step)."""
+
+    def __init__(self, target, counter: list[int]):
+        self._target, self._counter = target, counter
+
+    def __getattr__(self, name):
+        attr = getattr(self._target, name)
+        if not inspect.isroutine(attr) and (isinstance(attr, type) or hasattr(attr, "getVersion")
+                                            or hasattr(attr, "getIDList")):
+            return _Counted(attr, self._counter)   # a domain (vehicle, lane, simulation, …)
+        if inspect.isroutine(attr):
+            counter = self._counter
+
+            def counted(*args, **kwargs):
+                counter[0] += 1
+                return attr(*args, **kwargs)
+            return counted
+        return attr
+
+
 class Sumo:
-    """A running simulation. ``self.t`` is the backend module (``libsumo`` or ``traci``)."""
+    """A running simulation. ``self.t`` is the backend module (``libsumo`` or ``traci``);
+    with ``count_calls`` every call through it is counted in ``self.calls``."""
 
     def __init__(self, args: list[str], use_traci: bool = False, gui: bool = False,
-                 base_flags: list[str] = BASE_FLAGS):
+                 base_flags: list[str] = BASE_FLAGS, count_calls: bool = False):
         self.use_traci = use_traci
         cmd = [sumo_binary("sumo-gui" if gui else "sumo"), *base_flags, *args]
         if use_traci:
@@ -68,6 +92,14 @@ class Sumo:
         with self.guard("getVersion"):
             # (API level, "SUMO 1.15.0"): which SUMO ran, for the outputs.
             self.version = str(self.t.getVersion()[1])
+        self._calls = [0]
+        if count_calls:
+            self.t = _Counted(self.t, self._calls)
+
+    @property
+    def calls(self) -> int:
+        """Calls made through ``self.t`` since it started (0 unless ``count_calls``)."""
+        return self._calls[0]
 
     @property
     def backend(self) -> str:

@@ -133,7 +133,8 @@ def write_twins(cfg: Path, vtypes: set[str] | None, out: Path) -> dict[str, str]
 def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None = None,
         use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=None,
         record: bool = True, leader_length_as: float | None = None,
-        sumo_args: list[str] | None = None, twin: bool = False) -> ScenarioResult:
+        sumo_args: list[str] | None = None, twin: bool = False,
+        count_calls: bool = False) -> ScenarioResult:
     """Runs ``cfg`` (see :func:`platoon_bridge.scenario.run`)."""
     cfg_end = _cfg_value(cfg, "end")
     end = end if end is not None else (float(cfg_end) if cfg_end else 3600.0)
@@ -147,10 +148,12 @@ def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None
             if twins:
                 adds = [str(p) for p in _cfg_files(cfg, "additional-files")]
                 args += ["--additional-files", ",".join(adds + [str(Path(tmp) / "twins.add.xml")])]
-        sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS)
+        sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS, count_calls=count_calls)
         try:
-            return _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record,
-                        leader_length_as, twins)
+            res = _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record,
+                       leader_length_as, twins)
+            res.sumo_calls = sumo.calls
+            return res
         finally:
             sumo.close()
 

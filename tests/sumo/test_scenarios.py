@@ -224,7 +224,13 @@ class Scenarios(unittest.TestCase):
             self.assertAlmostEqual(r["floor_ratio"],
                                    r["floor_step_ms"] / r["sumo_alone_step_ms"])
             self.assertEqual(r["collisions"], 0)
+            # Every driven car is read and commanded each step: at least a getter and setSpeed,
+            # and no more than the reads the sumo design documents (6 getters and setSpeed,
+            # plus the calls of the step shared by all).
+            self.assertGreaterEqual(r["sumo_calls_per_vehicle_step"], 2.0)
+            self.assertLess(r["sumo_calls_per_vehicle_step"], 12.0)
         self.assertIn("floor", p.stdout)
+        self.assertIn("calls/veh", p.stdout)
 
     def test_merging_vehicles_get_room(self):
         # The lane drop: a third of the traffic must leave the ending lane. SUMO's lane-change
