@@ -1,31 +1,33 @@
-"""``scenario --design sumo``: any .sumocfg, the vehicles of chosen vTypes driven by the server,
-SUMO's rules kept by SUMO (the design of issue 18, beside ``scenario.py``'s ``bridge`` design).
+"""``scenario --design sumo`` (the default): any .sumocfg, the vehicles of chosen vTypes driven by
+the server, SUMO's rules kept by SUMO (issue 18's design, beside ``scenario.py``'s ``bridge``
+design).
 
-SUMO keeps every rule it has: driven vehicles keep their vType, their speed mode (``SPEED_MODE`` 27: SUMO's
-safe speed, the vType's accel, right of way at junctions, braking at red) and their lane
-changing; a vType whose car-following model is not a safe-speed bound (IDM, ACC, …) has its
-commanded vehicles run on a bounding twin (``write_twins``). Each simulation step the bridge reads what the model needs in bulk (one variable
-subscription per vehicle, read once per step), and for each driven vehicle:
+SUMO keeps every rule it has: driven vehicles keep their vType (``--twin``: commanded vehicles of
+a vType whose car-following model is not a safe-speed bound run on a Krauss twin, see
+``write_twins``) and their lane changing. Each simulation step the bridge reads what the model
+and the measures need once (libsumo: plain getters, :class:`_Getters`; TraCI: one variable
+subscription per vehicle) and sends every driven vehicle to the server (its carried state follows
+the vehicle through every step). Who drives the step:
 
-- **following a leader** (``vehicle.getLeader`` within ``LOOKAHEAD`` m) with no
-  junction within the distance SUMO plans its approach over (``_planning_distance``): the
-  server's acceleration a is commanded as the next speed ``setSpeed(v + a·dt)``. SUMO applies it
-  as the vehicle's wanted speed and may only lower it (its safe speed behind the leader with the
-  vType's own model, limits ahead, lane-change cooperation) or bound it by accel/decel: what it
-  changed is counted (commanded against resulting speed);
-- **on a free road** (no leader within ``LOOKAHEAD`` m) and **approaching a junction**: SUMO's
-  own vType model drives (``setSpeed(id, -1)``). A free road is the free-road law of every SUMO
-  model; at a junction SUMO plans the approach, its arrival time and speed announced to the
-  foes, from the speed the vehicle would have *without* TraCI (``MSVehicle::planMoveInternal``
-  starts from the TraCI speed instead: measured, that made foes yield differently and a
-  signalised grid lose 20 % more time).
+- **the model**, behind a leader within ``LOOKAHEAD`` m: the server's acceleration a is commanded
+  as the next speed ``setSpeed(v + a·dt)`` under ``SPEED_MODE`` 27 (SUMO's safe speed, max accel,
+  right of way, braking at red; not max decel). SUMO may lower it (its safe speed with the vType's
+  own model, limits ahead, turns) or bound it by accel: what it changed is counted (commanded
+  against resulting speed);
+- **SUMO's own vType model** (``setSpeed(id, -1)``): on a free road (no leader within
+  ``LOOKAHEAD`` m: the free-road law of every SUMO model); approaching a junction, within the
+  distance SUMO plans the approach over (``_planning_distance``: ``MSVehicle::planMoveInternal``
+  plans it from the TraCI speed otherwise, and the foes yield differently); near a ``<stop>`` or
+  stopped (a command would replace SUMO's stop speed); on the lanes of a merge
+  (``_LaneInfo.merge_zone``: its lane changer slows and speeds vehicles there, which a command
+  replaces); and, for at least ``YIELD_HOLD_S``, wherever SUMO's own speed
+  (``getSpeedWithoutTraCI``: its lane changer's request) was below the commanded result.
 
-The server is called for every driven vehicle at every step (its carried state follows the
-vehicle through SUMO's steps too); its answer is applied only where the model drives. The
-server's drop-in frame is ``simulator_keeps_safety``: domain, blend, fallback and the vehicle's
+The server's drop-in frame is ``simulator_keeps_safety``: domain, blend, fallback and the vehicle's
 accel, decel and allowed speed are the server's; the safe speed, signals, right of way and stops
 are SUMO's. The user's configuration stands: the step length (any: the model decides at its own
-dt), the collision action, teleports, warnings.
+dt), the collision action, teleports, warnings. The measured reason for each of these choices is
+in sumo_scenarios/README.md ("scenario").
 
 Every run measures, for the vehicles of the driven vTypes (also in a ``--sumo-only`` run, where SUMO
 drives them, so that the two compare): collisions, speed-limit violations, red-light violations
