@@ -93,6 +93,8 @@ pub struct Metrics {
     pub out_of_domain: Counter,
     /// Drop-in vehicle-steps braking harder than the vehicle's decel (safe speed).
     pub emergency_braking: Counter,
+    /// Drop-in vehicle-steps by who answered them (index = [`DropInDriver`]).
+    pub drop_in_steps: [Counter; 4],
     /// Open sessions.
     pub sessions_active: Gauge,
     /// Vehicles held over all sessions.
@@ -104,6 +106,39 @@ pub struct Metrics {
     /// Requests being handled now.
     pub in_flight: Gauge,
 }
+
+/// Who answered a drop-in vehicle-step, for [`Metrics::drop_in_steps`]: the model at full
+/// weight, blended with the fallback at its domain's edge, or the fallback alone — on a free road
+/// (no leader, no stop point) or behind an obstacle outside the model's domain. (What the server
+/// answered; the SUMO bridge's summary says which answers it applied.)
+#[derive(Clone, Copy, Debug)]
+pub enum DropInDriver {
+    /// The model at full weight.
+    Learned = 0,
+    /// Model and fallback blended.
+    Blended = 1,
+    /// The fallback's free-road law.
+    FreeRoad = 2,
+    /// The fallback behind an obstacle outside the model's domain.
+    OutOfDomain = 3,
+}
+
+impl DropInDriver {
+    /// From a decision's model weight and whether the vehicle had a leader or a stop point.
+    pub fn of(model_weight: f64, has_obstacle: bool) -> Self {
+        if !has_obstacle && model_weight <= 0.0 {
+            DropInDriver::FreeRoad
+        } else if model_weight >= 1.0 {
+            DropInDriver::Learned
+        } else if model_weight > 0.0 {
+            DropInDriver::Blended
+        } else {
+            DropInDriver::OutOfDomain
+        }
+    }
+}
+
+const DRIVER_NAMES: [&str; 4] = ["learned", "blended", "free_road", "out_of_domain"];
 
 /// The RPC methods, for [`Metrics::requests`].
 #[derive(Clone, Copy, Debug)]
@@ -171,6 +206,19 @@ impl Metrics {
         let _ = writeln!(w, "# TYPE platoon_requests_total counter");
         for (name, c) in METHOD_NAMES.iter().zip(&self.requests) {
             let _ = writeln!(w, "platoon_requests_total{{method=\"{name}\"}} {}", c.get());
+        }
+        let _ = writeln!(
+            w,
+            "# HELP platoon_drop_in_vehicle_steps_total Drop-in vehicle-steps, by who answered: \
+             the model at full weight, blended, the fallback on a free road or outside the domain."
+        );
+        let _ = writeln!(w, "# TYPE platoon_drop_in_vehicle_steps_total counter");
+        for (name, c) in DRIVER_NAMES.iter().zip(&self.drop_in_steps) {
+            let _ = writeln!(
+                w,
+                "platoon_drop_in_vehicle_steps_total{{driver=\"{name}\"}} {}",
+                c.get()
+            );
         }
         let _ = writeln!(
             w,

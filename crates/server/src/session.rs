@@ -14,7 +14,7 @@
 use crate::batch::{StepBatch, StepOutcome};
 use crate::dropin;
 use crate::error::SessionError;
-use crate::metrics::Metrics;
+use crate::metrics::{DropInDriver, Metrics};
 use crate::served::ServedModel;
 pub use platoon_core::Safety;
 use platoon_core::{
@@ -319,6 +319,8 @@ impl Session {
                 model_weight.push(d.model_weight);
                 limited_count += u64::from(d.limited);
                 out_of_domain += u32::from(d.model_weight < 1.0);
+                let driver = DropInDriver::of(d.model_weight, sit.model_input().1);
+                self.metrics.drop_in_steps[driver as usize].add(1);
                 emergency += u32::from(d.emergency);
             }
         } else {
@@ -647,6 +649,22 @@ mod tests {
             assert!((resp.acceleration[i] - want).abs() < 1e-12, "{i}: {resp:?}");
         }
         assert_eq!(s.model.info().kind, "sumo-idm");
+        // Counted as answered by the model at full weight, and a vehicle without a leader as
+        // the free-road law's.
+        let learned = |s: &Session| s.metrics.drop_in_steps[DropInDriver::Learned as usize].get();
+        assert_eq!(learned(&s), 2);
+        let mut free = request(1, &[3]);
+        free.has_leader = vec![false];
+        s.step(batch(free), t).unwrap();
+        assert_eq!(learned(&s), 3);
+        let mut lstm = drop_in_session(0.5);
+        let mut alone = request(0, &[1]);
+        alone.has_leader = vec![false];
+        lstm.step(batch(alone), t).unwrap();
+        assert_eq!(
+            lstm.metrics.drop_in_steps[DropInDriver::FreeRoad as usize].get(),
+            1
+        );
     }
 
     fn session(max_vehicles: usize) -> Session {
