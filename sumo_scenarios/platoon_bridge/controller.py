@@ -74,20 +74,15 @@ class ServerDriver:
     def drive(self, names: list[str], ids: list[int], speed: list[float],
               leader_speed: list[float], spacing: list[float], leader_length: list[float],
               has_leader: list[bool] | None = None, ended: list[int] = (),
-              drop_in: dict | None = None, hand_back: list[str] | None = None) -> bool:
+              drop_in: dict | None = None, hand_back: list[str] | None = None):
         """One ``Step`` for the vehicles ``names`` (parallel to the other lists), their next
         speeds set from the answer, which is returned (a :class:`StepResult`). On server loss
         with ``on_server_loss="sumo"``: the vehicles of ``hand_back`` (default ``names``) go back
         to SUMO and ``None`` is returned; with ``"fail"`` the :class:`ServerLost` propagates."""
-        t0 = time.perf_counter()
-        try:
-            r = self.session.step(ids, speed, leader_speed, spacing, leader_length, has_leader,
-                                  ended, names=names, drop_in=drop_in)
-        except ServerLost as e:
-            if self.on_server_loss != "sumo":
-                raise
-            self._lost(e, names if hand_back is None else hand_back)
-            self.call_s, self.apply_s = time.perf_counter() - t0, 0.0
+        r = self.step(names, ids, speed, leader_speed, spacing, leader_length, has_leader,
+                      ended, drop_in, hand_back)
+        if r is None:
+            self.apply_s = 0.0
             return None
         t1 = time.perf_counter()
         V, dt = self.sumo.t.vehicle, self.dt

@@ -1381,28 +1381,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         and vid in ctrl_set:
                     stop = min(stop, row.stop(V, vid, lane, pos, n_lane, v, allowed,
                                               lim, now, dt))
-                res.observed_steps += 1
-                over = v - allowed
-                # (Not in the step a teleport put it back: SUMO sets that speed, the lane's
-                # limit, whatever the vehicle's speed factor; measured in both kinds of run.)
-                if over > SPEED_TOLERANCE and vid not in teleported:
-                    res.speed_violations += 1
-                    if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
-                        log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "
-                            f"{allowed:.2f} m/s on {lane}")
-                    res.max_over_allowed = max(res.max_over_allowed, over)
                 prev_v = last_speed.get(vid)
-                if prev_v is not None and prev_v > v:
-                    d = (prev_v - v) / dt
-                    if d > res.max_decel:
-                        res.max_decel = d
-                    if d > decel + 1e-6:
-                        res.emergency_brakings += 1
-                        if res.emergency_brakings <= LOGGED_EVENTS:
-                            log(f"emergency braking at t={now:g} s: {vid} {d:.2f} m/s² > decel "
-                                f"{decel:g} m/s² on {lane}"
-                                + (" (further ones are counted in summary.json)"
-                                   if res.emergency_brakings == LOGGED_EVENTS else ""))
+                measure_step(res, vid, v, prev_v, allowed, decel, lane, now, dt,
+                             vid in teleported, log)
                 last_speed[vid] = v
                 prev_tls = last_tls.get(vid)
                 # Passed the light: it is no longer the next one, or the next one's line is
@@ -1559,6 +1540,35 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     if not ring and res.samples:
         res.x_len = max(x for _, x, _ in res.samples)
     return res
+
+
+def measure_step(res: ScenarioResult, vid: str, v: float, prev_v: float | None, allowed: float,
+                 decel: float, lane: str, now: float, dt: float, teleported: bool, log) -> bool:
+    """The per-step measures of an observed vehicle, alike in both designs and in either kind
+    of run: a speed above the allowed one (not in the step a teleport put it back: SUMO sets
+    that speed, the lane's limit, whatever the vehicle's speed factor), the deceleration and a
+    braking beyond the vType's decel. Returns whether the speed was above the allowed one."""
+    res.observed_steps += 1
+    over = v - allowed
+    above = over > SPEED_TOLERANCE and not teleported
+    if above:
+        res.speed_violations += 1
+        if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
+            log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "
+                f"{allowed:.2f} m/s on {lane}")
+        res.max_over_allowed = max(res.max_over_allowed, over)
+    if prev_v is not None and prev_v > v:
+        d = (prev_v - v) / dt
+        if d > res.max_decel:
+            res.max_decel = d
+        if d > decel + 1e-6:
+            res.emergency_brakings += 1
+            if res.emergency_brakings <= LOGGED_EVENTS:
+                log(f"emergency braking at t={now:g} s: {vid} {d:.2f} m/s² > decel "
+                    f"{decel:g} m/s² on {lane}"
+                    + (" (further ones are counted in summary.json)"
+                       if res.emergency_brakings == LOGGED_EVENTS else ""))
+    return above
 
 
 def summary(res: ScenarioResult) -> dict:

@@ -50,9 +50,9 @@ from pathlib import Path
 from .client import IdMap, Session
 from .controller import ServerDriver
 from .errors import UsageError
-from .scenario import (FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES,
-                       SPEED_TOLERANCE, STOP_BELOW, ScenarioResult, _cfg_value, _loop_offsets,
-                       _Types, vtype_steppings)
+from .scenario import (FREE_GAP, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES, STOP_BELOW,
+                       ScenarioResult, _cfg_value, _loop_offsets, _Types, measure_step,
+                       vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
 
 COMMAND_TOLERANCE = 1e-6  # m/s between commanded and resulting speed before SUMO "changed" it
@@ -179,8 +179,8 @@ class _LaneInfo:
     """What the measures need of a lane, read once per lane (lanes do not change during a run):
     its length, and whether one of its links yields (minor link, stop sign, all-way stop)."""
 
-    def __init__(self, L):
-        self.L = L
+    def __init__(self, L, E):
+        self.L, self.E = L, E
         self.len: dict[str, float] = {}
         self.minor: dict[str, bool] = {}
         self.merge: dict[str, bool] = {}
@@ -200,22 +200,13 @@ class _LaneInfo:
             edge, _, idx = lane.rpartition("_")
             m = False
             if edge and edge[0] != ":" and idx.isdigit():
-                n = self._lanes_of(edge)
+                n = self.E.getLaneNumber(edge)
                 ends = [not self.L.getLinks(f"{edge}_{i}") for i in range(n)]
                 if any(ends) and not all(ends):
                     i = int(idx)
                     m = any(ends[j] for j in (i - 1, i, i + 1) if 0 <= j < n)
             self.merge[lane] = m
         return m
-
-    def _lanes_of(self, edge: str) -> int:
-        n = 0
-        while True:
-            try:
-                self.L.getLength(f"{edge}_{n}")
-            except Exception:   # libsumo's TraCIException: no such lane
-                return n
-            n += 1
 
     def yields(self, lane: str) -> bool:
         m = self.minor.get(lane)
@@ -263,6 +254,13 @@ def _planning_distance(v: float, accel: float, decel: float, tau: float, dt: flo
     PLANNING_MARGIN_M: within it, a junction's approach is SUMO's."""
     vmax = v + accel * dt
     return vmax * (dt + tau) + vmax * vmax / (2.0 * decel) + PLANNING_MARGIN_M
+
+
+def _count_change(res: ScenarioResult, tid: str, cause: str) -> None:
+    """One commanded step whose speed SUMO decided (``cause``), in all and for vType ``tid``."""
+    res.sumo_changed[cause] = res.sumo_changed.get(cause, 0) + 1
+    by_type = res.sumo_changed_by_vtype.setdefault(tid, {})
+    by_type[cause] = by_type.get(cause, 0) + 1
 
 
 def _stop_within(V, vid: str, lane: str, pos: float, reach: float, with_stops: set) -> bool:
@@ -319,26 +317,33 @@ class _Getters:
 def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as, twins):
     import traci.constants as tc
     V, S, T, L = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype, sumo.t.lane
-    E = sumo.t.edge
+    E, TL = sumo.t.edge, sumo.t.trafficlight
     with sumo.guard("network"):
-        ring = _loop_offsets(E, L) is not None
-        per_edge_guess = sum(1 for e in E.getIDList() if not e.startswith(":")) <= 200
+        edges = [e for e in E.getIDList() if not e.startswith(":")]
+        signals = _Signals(TL)
+        loop = _loop_offsets(E, L)
+    # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
+    # read of its road; take the cheaper one for this network.
+    per_edge = len(edges) <= 200
+    ring = loop is not None
+    extra = ((() if per_edge else (tc.VAR_ROAD_ID,))
+             + (((tc.VAR_DISTANCE,) if ring else (tc.VAR_POSITION,)) if record else ()))
     if sumo.use_traci:
         # TraCI's subscribe takes the leader's distance as a parameter of VAR_LEADER.
         def subscribe(vid, observed, extra):
             if observed:
-                V.subscribe(vid, (tc.VAR_LEADER, tc.VAR_SPEED, tc.VAR_TYPE, tc.VAR_ALLOWED_SPEED,
+                V.subscribe(vid, (tc.VAR_LEADER, tc.VAR_SPEED, tc.VAR_ALLOWED_SPEED,
                                   tc.VAR_LANE_ID, tc.VAR_LANEPOSITION,
                                   tc.VAR_SPEED_WITHOUT_TRACI) + extra,
                             parameters={tc.VAR_LEADER: ("d", LOOKAHEAD)})
             else:
-                V.subscribe(vid, (tc.VAR_SPEED, tc.VAR_TYPE) + extra)
+                V.subscribe(vid, (tc.VAR_SPEED,) + extra)
     else:
         # libsumo: plain getters, not subscriptions. In-process a call costs well under a
         # microsecond, while a subscription is evaluated inside simulationStep and converted to
         # Python dicts (bench, 1000 cars: SUMO's step 21 ms with a subscription per vehicle
         # against SUMO alone's 5.7, reading 27 ms). The loop reads the same dict either way.
-        getters = _Getters(V, tc, record and not ring, record and ring, not per_edge_guess)
+        getters = _Getters(V, tc, record and not ring, record and ring, not per_edge)
 
         def subscribe(vid, observed, extra):
             if observed:
@@ -378,23 +383,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     last_commanded: dict[str, float] = {}
     yield_until: dict[str, float] = {}   # SUMO drives a yielding vehicle at least until then
     with_stops: set[str] = set()       # driven vehicles with a <stop> still ahead
-    lanes = _LaneInfo(L)
-    E, TL = sumo.t.edge, sumo.t.trafficlight
-    with sumo.guard("network"):
-        edges = [e for e in E.getIDList() if not e.startswith(":")]
-        signals = _Signals(TL)
-        loop = _loop_offsets(E, L)
-    # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
-    # subscribed variable; take the cheaper one for this network.
-    per_edge = len(edges) <= 200
+    lanes = _LaneInfo(L, E)
     on_edge: dict[str, set] = {e: set() for e in edges}
-    ring = loop is not None
     edge_start, C = loop if loop is not None else ({}, 0.0)
     res.loop = ring
     if ring:
         res.x_len = C
-    extra = ((() if per_edge else (tc.VAR_ROAD_ID,))
-             + (((tc.VAR_DISTANCE,) if ring else (tc.VAR_POSITION,)) if record else ()))
     seen_collisions: set[tuple[str, str]] = set()
     speeds: dict[str, float] = {}
     driver = ServerDriver(sumo, session, dt, on_server_loss, log,
@@ -403,6 +397,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
     t0 = time.perf_counter()
+
+    def hand_back(name: str) -> None:
+        """SUMO's own vType model drives ``name`` from this step on (if it was commanded)."""
+        if name in driver.commanding:
+            V.setSpeed(name, -1)
+            V.setSpeedMode(name, 31)
+            if type_of[name] in twins:
+                V.setType(name, type_of[name])
+            driver.commanding.discard(name)
 
     def start_watching(vid: str, tid: str) -> None:
         if tid in observed and vid not in watched:
@@ -442,6 +445,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 edge_of.pop(vid, None)
                 commanded.pop(vid, None)
                 yielding.pop(vid, None)
+                yield_until.pop(vid, None)
                 with_stops.discard(vid)
                 watched.pop(vid, None)
                 if ctrl.pop(vid, 0) is None:
@@ -507,22 +511,20 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             # What SUMO did to last step's commands. A command replaces the speed SUMO's lane
             # changer asks for (MSCFModel::finalizeSpeed applies the TraCI speed after the
             # lane-change model's patchSpeed): where SUMO's own speed (getSpeedWithoutTraCI) was
-            # below the commanded result, SUMO drives the vehicle (on its twin) until the model
-            # asks for less than SUMO does again — the min of the two, each computed natively.
+            # below the commanded result, SUMO's own model drives the vehicle (for YIELD_HOLD_S at
+            # least) until the model asks for less than SUMO does again — the min of the two,
+            # each computed natively.
             for vid, cmd in commanded.items():
                 v = speeds.get(vid)
                 if v is None:
                     continue
                 if abs(v - cmd) > COMMAND_TOLERANCE:
-                    cause = "slower" if v < cmd else "faster"
-                    res.sumo_changed[cause] = res.sumo_changed.get(cause, 0) + 1
-                    by_type = res.sumo_changed_by_vtype.setdefault(type_of[vid], {})
-                    by_type[cause] = by_type.get(cause, 0) + 1
+                    _count_change(res, type_of[vid], "slower" if v < cmd else "faster")
                 own = sub[vid].get(tc.VAR_SPEED_WITHOUT_TRACI, v)
                 if 0.0 <= own < v - YIELD_TOLERANCE:
                     yielding[vid] = cmd
                     yield_until[vid] = now + YIELD_HOLD_S
-            for vid in [x for x, want in yielding.items() if x not in commanded]:
+            for vid in [x for x in yielding if x not in commanded]:
                 v = speeds.get(vid)
                 if v is None or (yielding[vid] < v - YIELD_TOLERANCE
                                  and now >= yield_until.get(vid, 0.0) - 1e-9):
@@ -544,29 +546,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 allowed = r[tc.VAR_ALLOWED_SPEED]
                 lead = r[tc.VAR_LEADER]
                 lane, pos = r[tc.VAR_LANE_ID], r[tc.VAR_LANEPOSITION]
-                res.observed_steps += 1
-                over = v - allowed
-                # (Not in the step a teleport put it back: SUMO sets that speed.)
-                if over > SPEED_TOLERANCE and vid not in teleported:
-                    res.speed_violations += 1
-                    if vid in last_commanded:
-                        res.commanded_speed_violations += 1
-                    if over > res.max_over_allowed + 0.5 or res.speed_violations == 1:
-                        log(f"speed above the allowed speed at t={now:g} s: {vid} {v:.2f} m/s > "
-                            f"{allowed:.2f} m/s on {lane}")
-                    res.max_over_allowed = max(res.max_over_allowed, over)
-                prev_v = last_speed.get(vid)
-                if prev_v is not None and prev_v > v:
-                    d = (prev_v - v) / dt
-                    if d > res.max_decel:
-                        res.max_decel = d
-                    if d > decel + 1e-6:
-                        res.emergency_brakings += 1
-                        if res.emergency_brakings <= LOGGED_EVENTS:
-                            log(f"emergency braking at t={now:g} s: {vid} {d:.2f} m/s² > decel "
-                                f"{decel:g} m/s² on {lane}"
-                                + (" (further ones are counted in summary.json)"
-                                   if res.emergency_brakings == LOGGED_EVENTS else ""))
+                if measure_step(res, vid, v, last_speed.get(vid), allowed, decel, lane, now, dt,
+                                vid in teleported, log) and vid in last_commanded:
+                    res.commanded_speed_violations += 1
                 last_speed[vid] = v
                 prev_lane = last_lane.get(vid)
                 if prev_lane is not None and prev_lane != lane:
@@ -666,12 +648,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     counts[share] += 1
                     if sumo_drives:
                         yielding.pop(name, None)
-                        if name in driver.commanding:
-                            V.setSpeed(name, -1)
-                            V.setSpeedMode(name, 31)
-                            if type_of[name] in twins:
-                                V.setType(name, type_of[name])
-                            driver.commanding.discard(name)
+                        hand_back(name)
                         continue
                     if lim_hit:
                         res.server_limited += 1
@@ -680,16 +657,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     if name in yielding:
                         # SUMO's own (lane-change) speed is the lower: it drives this step.
                         yielding[name] = nv
-                        res.sumo_changed["yield"] = res.sumo_changed.get("yield", 0) + 1
-                        by_type = res.sumo_changed_by_vtype.setdefault(type_of[name], {})
-                        by_type["yield"] = by_type.get("yield", 0) + 1
+                        _count_change(res, type_of[name], "yield")
                         res.commanded_steps += 1
-                        if name in driver.commanding:
-                            V.setSpeed(name, -1)
-                            V.setSpeedMode(name, 31)
-                            if type_of[name] in twins:
-                                V.setType(name, type_of[name])
-                            driver.commanding.discard(name)
+                        hand_back(name)
                         continue
                     if name not in driver.commanding:
                         V.setSpeedMode(name, SPEED_MODE)

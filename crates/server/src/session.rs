@@ -298,6 +298,8 @@ impl Session {
             model_weight.reserve(n);
             let domain = self.model.domain();
             let sumo_idm = self.model.is_sumo_idm();
+            // Counted here, added to the shared metrics once per step.
+            let mut by_driver = [0u64; 4];
             for (i, sit) in self.situations.iter().enumerate() {
                 let d = if sumo_idm {
                     // The null model: SUMO's IDM itself, at full weight, without any frame.
@@ -319,9 +321,11 @@ impl Session {
                 model_weight.push(d.model_weight);
                 limited_count += u64::from(d.limited);
                 out_of_domain += u32::from(d.model_weight < 1.0);
-                let driver = DropInDriver::of(d.model_weight, sit.model_input().1);
-                self.metrics.drop_in_steps[driver as usize].add(1);
+                by_driver[DropInDriver::of(d.model_weight, sit.model_input().1) as usize] += 1;
                 emergency += u32::from(d.emergency);
+            }
+            for (counter, n) in self.metrics.drop_in_steps.iter().zip(by_driver) {
+                counter.add(n);
             }
         } else {
             let sl = self.state_len;
