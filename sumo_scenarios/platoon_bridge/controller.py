@@ -89,5 +89,5 @@ class ServerDriver:
         with self.sumo.guard("applying accelerations"):
             for name, v, a in zip(names, speed, r.acceleration):
                 V.setSpeed(name, max(0.0, v + a * dt))
-        self.call_s, self.apply_s = t1 - t0, time.perf_counter() - t1
+        self.apply_s = time.perf_counter() - t1   # (step() measured call_s)
         return r
