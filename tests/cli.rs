@@ -453,6 +453,27 @@ fn serve_starts_reports_its_address_and_stops_on_sigterm() {
     let (grpc, metrics) = (field("grpc="), field("metrics="));
     assert_ne!(grpc.port(), 0);
     std::net::TcpStream::connect(grpc).expect("gRPC port accepts connections");
+    // `platoon health`, as the image's HEALTHCHECK runs it: the listen address is the default.
+    let serving = Command::new(env!("CARGO_BIN_EXE_platoon"))
+        .arg("health")
+        .env("PLATOON_LISTEN", grpc.to_string())
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&serving.stdout);
+    assert!(serving.status.success(), "{said}");
+    assert!(
+        said.starts_with("SERVING platoon.v1.CarFollowing"),
+        "{said}"
+    );
+    let unknown = platoon(&[
+        "health",
+        "--addr",
+        &grpc.to_string(),
+        "--service",
+        "no.Such",
+    ]);
+    assert_eq!(unknown.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&unknown.stdout).starts_with("SERVICE_UNKNOWN"));
     let mut m = std::net::TcpStream::connect(metrics).unwrap();
     m.write_all(b"GET /metrics HTTP/1.1\r\n\r\n").unwrap();
     let mut body = String::new();
@@ -466,6 +487,13 @@ fn serve_starts_reports_its_address_and_stops_on_sigterm() {
     assert!(status.success());
     let exit = child.wait().unwrap();
     assert!(exit.success(), "serve exited with {exit} on SIGTERM");
+    let gone = platoon(&["health", "--addr", &grpc.to_string(), "--timeout", "2"]);
+    assert_eq!(gone.status.code(), Some(1));
+    let said = String::from_utf8_lossy(&gone.stdout);
+    assert!(
+        said.starts_with("UNREACHABLE") && said.contains("refused"),
+        "{said}"
+    );
     // Its log went to a pipe: no terminal colour codes in it.
     let mut log = String::new();
     child

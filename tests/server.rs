@@ -659,18 +659,13 @@ async fn idle_vehicles_and_sessions_are_evicted() {
     s.shutdown().await.unwrap();
 }
 
-async fn health(addr: std::net::SocketAddr, service: &str) -> Result<i32, tonic::Status> {
-    let channel = tonic::transport::Endpoint::from_shared(format!("http://{addr}"))
-        .unwrap()
-        .connect()
-        .await
-        .expect("connects");
-    let mut h = tonic_health::pb::health_client::HealthClient::new(channel);
-    h.check(tonic_health::pb::HealthCheckRequest {
-        service: service.into(),
-    })
-    .await
-    .map(|r| r.into_inner().status)
+/// `grpc.health.v1.Health/Check` through the client `platoon health` uses.
+async fn health(addr: std::net::SocketAddr, service: &str) -> Result<i32, String> {
+    match platoon_server::health::check(&addr.to_string(), service, Duration::from_secs(10)).await {
+        Ok(platoon_server::health::Health::Status(s)) => Ok(s as i32),
+        Ok(h) => Err(h.to_string()),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 async fn reflection_services(
@@ -770,6 +765,10 @@ async fn health_reflection_metrics_and_get_model_answer() {
     let (s, mut c) = start(test_config(), ServedModel::lstm(shipped_model())).await;
     assert_eq!(health(s.addr, "").await.unwrap(), 1, "SERVING");
     assert_eq!(health(s.addr, "platoon.v1.CarFollowing").await.unwrap(), 1);
+    assert_eq!(
+        health(s.addr, "no.such.Service").await.unwrap_err(),
+        "SERVICE_UNKNOWN"
+    );
     let services = reflection_services(s.addr, None).await.unwrap();
     for want in ["platoon.v1.CarFollowing", "grpc.health.v1.Health"] {
         assert!(

@@ -15,6 +15,7 @@ mod data_cmd;
 mod eval;
 #[cfg(feature = "train")]
 mod experiment;
+mod health_cmd;
 mod model_cmd;
 mod models;
 mod plots;
@@ -85,6 +86,12 @@ enum Command {
     /// LSTM state. gRPC health and reflection are on; Prometheus metrics on --metrics-listen.
     /// The contract: proto/platoon/v1/car_following.proto. Stops gracefully on SIGINT/SIGTERM.
     Serve(Box<serve_cmd::ServeArgs>),
+    /// Ask a server's gRPC health (`grpc.health.v1.Health/Check`): prints SERVING, NOT_SERVING,
+    /// SERVICE_UNKNOWN or UNREACHABLE; exit 0 only when SERVING.
+    ///
+    /// What the server image's HEALTHCHECK and compose's healthcheck run. No token is needed
+    /// (health is open on an authenticated server).
+    Health(health_cmd::HealthArgs),
     /// Fit IDM's parameters (a, b, v0, s0, T; δ = 4) to a split's training windows by
     /// minimising the closed-loop platoon-generation MAE (Nelder–Mead, bounds from the
     /// literature, seeded restarts chosen on the validation windows); writes a model folder that
@@ -274,6 +281,10 @@ fn main() -> ExitCode {
         #[cfg(not(feature = "train"))]
         Command::Experiment(_) => not_built("experiment"),
         Command::Serve(a) => serve_cmd::run(&a),
+        Command::Health(a) => match health_cmd::run(&a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -11,12 +11,14 @@
 //! - [`service`]: the tonic service (sessions, limits, eviction, metrics);
 //! - [`limits`]: the limits and defaults a server runs with;
 //! - [`server`]: configuration, authentication, health, reflection, graceful shutdown;
+//! - [`health`]: the `grpc.health.v1` client behind `platoon health`;
 //! - [`metrics`]: Prometheus counters and the `/metrics` endpoint;
 //! - [`loadgen`]: the load generator behind `platoon bench server`.
 
 pub mod batch;
 mod dropin;
 pub mod error;
+pub mod health;
 pub mod limits;
 pub mod loadgen;
 pub mod metrics;
