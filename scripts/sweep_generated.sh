@@ -8,14 +8,95 @@
 #
 #   bash scripts/sweep_generated.sh [OUT]      (default OUT: /tmp/platoon-sweep; ~10 min)
 #
+# As a Kubernetes Indexed Job, options after OUT (OUT is then needed; a shared OUT folder):
+#   bash scripts/sweep_generated.sh OUT --of N [--index K]   run only the units at positions K mod
+#       N (K defaults to $JOB_COMPLETION_INDEX). The 10 units are name x mode in the order of the
+#       loops below: spider_tls learned, spider_tls sumo, rand_prio learned, ..., freeway_drop
+#       sumo (index 0..9; --of 10 runs one unit per index). A shard generates the networks of its
+#       own units (deterministically) into OUT/shard-K/NAME, writes OUT/out/NAME.MODE as the plain
+#       run does and prints the units it ran, no table.
+#   bash scripts/sweep_generated.sh OUT --merge    runs nothing: the table from OUT/out (every
+#       unit's summary.json must be there).
+#   bash scripts/sweep_generated.sh OUT --list     runs nothing: the units with their indices and
+#       their number (a Job's completions for one unit per index).
+# PLATOON_SERVER=HOST:PORT: the learned runs use that server (and --token "$PLATOON_TOKEN" when
+# PLATOON_TOKEN is set) instead of a local `--spawn-server int-lstm`, with or without the options above.
+#
 # Needs Debian's sumo and sumo-tools (scripts/install_deps.sh) and a built `platoon` binary
 # ($PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target {release,debug}/platoon).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+case "${1:-}" in --*) echo "sweep_generated.sh: OUT comes first: sweep_generated.sh OUT $*" >&2; exit 2 ;; esac
 OUT="${1:-/tmp/platoon-sweep}"
+(($#)) && shift
+INDEX="" OF="" MERGE="" LIST=""
+usage() { echo "sweep_generated.sh: $1 (usage: sweep_generated.sh [OUT [--of N [--index K] | --merge | --list]])" >&2; exit 2; }
+while (($#)); do
+    case "$1" in
+        --index) (($# >= 2)) || usage "--index needs K"; INDEX=$2; shift 2 ;;
+        --of) (($# >= 2)) || usage "--of needs N"; OF=$2; shift 2 ;;
+        --merge) MERGE=1; shift ;;
+        --list) LIST=1; shift ;;
+        *) usage "unknown argument '$1'" ;;
+    esac
+done
+if [ -n "$MERGE$LIST" ] && [ -n "$INDEX$OF" ]; then usage "--merge and --list run nothing: no --index/--of"; fi
+if [ -n "$INDEX" ] && [ -z "$OF" ]; then usage "--index K needs --of N"; fi
+if [ -n "$OF" ]; then
+    [[ "$OF" =~ ^[0-9]+$ ]] && ((10#$OF >= 1)) || usage "--of $OF: the number of shards must be an integer >= 1"
+    OF=$((10#$OF))
+    if [ -z "$INDEX" ]; then
+        [ -n "${JOB_COMPLETION_INDEX:-}" ] || usage "--of $OF needs --index K or \$JOB_COMPLETION_INDEX"
+        INDEX=$JOB_COMPLETION_INDEX
+    fi
+    [[ "$INDEX" =~ ^[0-9]+$ ]] && ((10#$INDEX < OF)) \
+        || usage "shard index $INDEX out of range for --of $OF: it must be in 0..$((OF - 1))"
+    INDEX=$((10#$INDEX))
+fi
 TOOLS="${SUMO_HOME:-/usr/share/sumo}/tools"
 PY=/usr/bin/python3
 export PYTHONPATH="$PWD/sumo_scenarios${PYTHONPATH:+:$PYTHONPATH}"
+NAMES="spider_tls rand_prio grid_rbl grid3_tls freeway_drop"
+GEN="$OUT"                                   # where the networks are generated
+[ -n "$OF" ] && GEN="$OUT/shard-$INDEX"      # a shard's own: shards may share OUT and run at once
+mine() {  # NAME: does this run (or shard) run one of NAME's two units?
+    [ -z "$OF" ] && return 0
+    local i=0 n
+    for n in $NAMES; do
+        if [ "$n" = "$1" ]; then (( i % OF == INDEX || (i + 1) % OF == INDEX )); return; fi
+        i=$((i + 2))
+    done
+    return 1
+}
+table() {  # the table of OUT/out
+    $PY - "$OUT" $NAMES <<'X'
+import json, sys, pathlib
+out, names = pathlib.Path(sys.argv[1]), sys.argv[2:]
+missing = [str(out / "out" / f"{n}.{m}" / "summary.json") for n in names for m in ("learned", "sumo")
+           if not (out / "out" / f"{n}.{m}" / "summary.json").is_file()]
+if missing:
+    sys.exit(f"sweep: {len(missing)} of {2 * len(names)} units missing: {', '.join(missing)}")
+keys = [("mean_speed_mps", "mean v m/s"), ("free_flow_speed_mps", "free v m/s"),
+        ("max_flow_veh_per_h", "max flow veh/h"), ("arrived", "arrived"), ("collisions", "collisions"),
+        ("teleports", "teleports"), ("speed_limit_violations", "v > limit"),
+        ("red_light_violations", "red"), ("min_bumper_gap_m", "min gap m"),
+        ("emergency_brakings", "brakings > decel")]
+print("| scenario | run | " + " | ".join(k[1] for k in keys) + " |")
+print("|---|---|" + "---|" * len(keys))
+for name in names:
+    for mode in ("learned", "sumo"):
+        s = json.loads((out / "out" / f"{name}.{mode}" / "summary.json").read_text())
+        vals = [f"{s[k]:.2f}" if isinstance(s[k], float) else str(s[k]) for k, _ in keys]
+        print(f"| {name} | {mode} | " + " | ".join(vals) + " |")
+X
+}
+if [ -n "$MERGE" ]; then table; exit; fi
+if [ -n "$LIST" ]; then
+    i=0
+    for name in $NAMES; do for mode in learned sumo; do echo "$i $name $mode"; i=$((i + 1)); done; done
+    echo "$i units (one unit per index: --of $i, the Job's completions)"
+    exit 0
+fi
 mkdir -p "$OUT"
 
 types() {
@@ -42,7 +123,8 @@ X
 
 generated() {  # name step end period netgenerate-args...
     local name=$1 step=$2 end=$3 period=$4; shift 4
-    local d="$OUT/$name"
+    local d="$GEN/$name"
+    mine "$name" || return 0
     rm -rf "$d"; mkdir -p "$d"
     netgenerate "$@" --no-turnarounds -o "$d/net.net.xml" --no-warnings >/dev/null
     types "$d"
@@ -62,7 +144,8 @@ generated grid3_tls 0.25 600 0.8 --grid --grid.number 5 --grid.length 250 --defa
     --default-junction-type traffic_light
 
 # A 3-lane freeway narrowing to 2 lanes at 1500 m, an 80 km/h zone from 2500 m; 3600 veh/h.
-d="$OUT/freeway_drop"; rm -rf "$d"; mkdir -p "$d"
+if mine freeway_drop; then
+d="$GEN/freeway_drop"; rm -rf "$d"; mkdir -p "$d"
 cat > "$d/n.nod.xml" <<'X'
 <nodes><node id="a" x="0" y="0"/><node id="b" x="1500" y="0"/><node id="c" x="2500" y="0"/><node id="e" x="3500" y="0"/></nodes>
 X
@@ -75,31 +158,27 @@ cat > "$d/r.rou.xml" <<'X'
 <routes><route id="r" edges="ab bc ce"/><flow id="f" type="mix" route="r" begin="0" end="500" vehsPerHour="3600" departLane="random" departSpeed="max"/></routes>
 X
 config "$d" r.rou.xml 0.3 600
+fi
 
-NAMES="spider_tls rand_prio grid_rbl grid3_tls freeway_drop"
+learned=(--spawn-server int-lstm)
+if [ -n "${PLATOON_SERVER:-}" ]; then
+    learned=(--server "$PLATOON_SERVER"); [ -n "${PLATOON_TOKEN:-}" ] && learned+=(--token "$PLATOON_TOKEN")
+fi
+i=-1 ran=""
 for name in $NAMES; do
     for mode in learned sumo; do
-        extra=(--spawn-server int-lstm); [ "$mode" = sumo ] && extra=(--sumo-only)
+        i=$((i + 1)); [ -n "$OF" ] && ((i % OF != INDEX)) && continue
+        extra=("${learned[@]}"); [ "$mode" = sumo ] && extra=(--sumo-only)
         echo "sweep: $name ($mode)"
-        $PY -m platoon_bridge scenario --config "$OUT/$name/run.sumocfg" "${extra[@]}" \
+        $PY -m platoon_bridge scenario --config "$GEN/$name/run.sumocfg" "${extra[@]}" \
             --out "$OUT/out/$name.$mode" > "$OUT/out.$name.$mode.log" 2>&1 \
             || { echo "sweep: $name ($mode) failed, see $OUT/out.$name.$mode.log"; exit 1; }
+        ran+="${ran:+, }$i $name.$mode"
     done
 done
+if [ -n "$OF" ]; then
+    echo "sweep: shard $INDEX of $OF ran ${ran:-no unit} (of the units 0..$i; into $OUT/out, --merge prints the table)"
+    exit 0
+fi
 
-$PY - "$OUT" $NAMES <<'X'
-import json, sys, pathlib
-out, names = pathlib.Path(sys.argv[1]), sys.argv[2:]
-keys = [("mean_speed_mps", "mean v m/s"), ("free_flow_speed_mps", "free v m/s"),
-        ("max_flow_veh_per_h", "max flow veh/h"), ("arrived", "arrived"), ("collisions", "collisions"),
-        ("teleports", "teleports"), ("speed_limit_violations", "v > limit"),
-        ("red_light_violations", "red"), ("min_bumper_gap_m", "min gap m"),
-        ("emergency_brakings", "brakings > decel")]
-print("| scenario | run | " + " | ".join(k[1] for k in keys) + " |")
-print("|---|---|" + "---|" * len(keys))
-for name in names:
-    for mode in ("learned", "sumo"):
-        s = json.loads((out / "out" / f"{name}.{mode}" / "summary.json").read_text())
-        vals = [f"{s[k]:.2f}" if isinstance(s[k], float) else str(s[k]) for k, _ in keys]
-        print(f"| {name} | {mode} | " + " | ".join(vals) + " |")
-X
+table

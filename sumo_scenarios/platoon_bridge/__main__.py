@@ -304,12 +304,32 @@ def main(argv=None) -> int:
                                      "of traffic measures and the drop-in checks; exit 1 on any "
                                      "collision, speed-limit or red-light violation")
     _server_args(u)
-    u.add_argument("--scenarios", help="comma-separated scenario names (default: all shipped)")
-    u.add_argument("--end", type=float, help="simulated seconds per run (default: each config's)")
-    u.add_argument("--seed", type=int, default=42)
+    u.add_argument("--scenarios", help="comma-separated scenario names (default: all shipped); "
+                                       "the shards' unit list follows it")
+    u.add_argument("--end", type=float, help="simulated seconds per run (default: each config's; "
+                                             "the same in every shard)")
+    u.add_argument("--seed", type=int, default=42, help="SUMO's seed (default %(default)s; the "
+                                                        "same in every shard)")
     _design_args(u)
     u.add_argument("--out", type=Path, required=True,
                    help="folder for suite.md, suite.json and one folder per run")
+    k = u.add_argument_group(
+        "shards (a Kubernetes Indexed Job)",
+        "The suite's units are (scenario, driver) in order: each scenario of --scenarios, its "
+        "learned run then its SUMO run (index 0 and 1 are the first scenario's); the list "
+        "depends on --scenarios only, and every shard and the merge must be given the same "
+        "--scenarios (and the same --end, --seed, --design, --twin, or the runs do not "
+        "compare). Each unit writes OUT/SCENARIO-DRIVER; a SUMO unit needs no server.")
+    k.add_argument("--index", type=int, metavar="K",
+                   help="with --of N: run only the units at positions K mod N and write their "
+                        "folders (no table); default $JOB_COMPLETION_INDEX")
+    k.add_argument("--of", type=int, metavar="N", help="the number of shards (0 <= K < N)")
+    k.add_argument("--merge", action="store_true",
+                   help="run nothing: build suite.md, suite.json and the checks from OUT's unit "
+                        "folders (every one must be there); exit 1 when a check fails")
+    k.add_argument("--list", action="store_true",
+                   help="print the units with their indices and their number (a Job's "
+                        "completions for one unit per index), run nothing")
     u.set_defaults(func=cmd_suite)
 
     n = sub.add_parser("null", help="the bridge's null test: SUMO's own IDM alone (over seeds) "

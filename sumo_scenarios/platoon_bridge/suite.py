@@ -6,21 +6,30 @@ them hard (exit 1 when any fails: the CI gate):
 - minimum bumper gap ≥ 0.5 m, teleports no more than SUMO's, free-flow speed within 5 % of
   SUMO's on the same road, and on the rings stop-and-go waves (mean per-step speed standard
   deviation over the vehicles > 0.5 m/s, as in Sugiyama et al.'s 22-car experiment).
+
+The work is a list of units, (scenario, driver) for each scenario and driver in ``DRIVERS``
+(:func:`units`); each unit writes its own folder OUT/{scenario}-{driver} (:func:`run_unit`), and
+the table and checks are built from those folders alone (:func:`merge`). A plain run does all
+three; ``--index K --of N`` runs the units at positions K mod N (a Kubernetes Indexed Job's
+pod K), ``--merge`` builds the table from the folders the shards wrote.
 """
 
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from . import scenario
-from .errors import EXIT_OK, EXIT_REGRESSION, UsageError
+from .errors import EXIT_OK, EXIT_REGRESSION, DataError, UsageError
 from .output import write_atomically
 
 SAFETY = ("collision", "speed-limit", "red-light")
 WAVE_STD = 0.5       # m/s
 FREE_FLOW_TOL = 0.05
 MIN_GAP = 0.5        # m
+DRIVERS = ("learned", "sumo")  # the two runs of each scenario, in this order
+INDEX_ENV = "JOB_COMPLETION_INDEX"  # a Kubernetes Indexed Job's pod index
 
 
 def checks(learned: dict, sumo: dict, name: str) -> list[tuple[str, bool, str]]:
@@ -62,25 +71,76 @@ def _shares(s: dict) -> str:
     return " | ".join(cells)
 
 
-def run(a, open_session) -> int:
+def scenario_names(a) -> list[str]:
     names = [s for s in (a.scenarios or "").split(",") if s] or list(scenario.SHIPPED)
     unknown = [n for n in names if n not in scenario.SHIPPED]
     if unknown:
         raise UsageError(f"unknown scenario(s) {', '.join(unknown)} (shipped: "
                          f"{', '.join(scenario.SHIPPED)})")
-    a.out.mkdir(parents=True, exist_ok=True)
-    rows, results, hard_failures = [], {}, []
-    for name in names:
-        cfg = scenario.resolve_config(name)
+    return names
+
+
+def units(names: list[str]) -> list[tuple[str, str]]:
+    """The suite's units in order: each scenario's learned run, then its SUMO run."""
+    return [(name, driver) for name in names for driver in DRIVERS]
+
+
+def unit_dir(out: Path, name: str, driver: str) -> Path:
+    return Path(out) / f"{name}-{driver}"
+
+
+def run_unit(a, name: str, driver: str, open_session) -> dict:
+    """Runs one unit and writes OUT/{name}-{driver} (summary.json, timespace.png). Only a
+    learned unit opens a session (and spawns a server with --spawn-server)."""
+    cfg = scenario.resolve_config(name)
+    if driver == "learned":
         print(f"suite: {name} (step {scenario.step_length(cfg):g} s): learned …", flush=True)
         with open_session(a, f"platoon_bridge suite {name}", scenario.step_length(cfg),
                           drop_in=True) as sess:
-            lres = scenario.run(cfg, sess, [], a.end, seed=a.seed,
-                                on_server_loss=a.on_server_loss, design=a.design, twin=a.twin)
-        learned = scenario.write_outputs(a.out / f"{name}-learned", lres)
+            res = scenario.run(cfg, sess, [], a.end, seed=a.seed,
+                               on_server_loss=a.on_server_loss, design=a.design, twin=a.twin)
+    elif driver == "sumo":
         print(f"suite: {name}: SUMO's own model …", flush=True)
-        sres = scenario.run(cfg, None, [], a.end, seed=a.seed, design=a.design)
-        sumo = scenario.write_outputs(a.out / f"{name}-sumo", sres)
+        res = scenario.run(cfg, None, [], a.end, seed=a.seed, design=a.design)
+    else:
+        raise UsageError(f"unknown suite driver {driver!r} (one of {', '.join(DRIVERS)})")
+    return scenario.write_outputs(unit_dir(a.out, name, driver), res)
+
+
+def _read_summaries(out: Path, names: list[str]) -> dict[str, dict[str, dict]]:
+    """{name: {driver: summary}} from OUT's unit folders; every unit's summary.json must be
+    there, and a scenario's two runs must have run alike (same end, same design)."""
+    missing = [unit_dir(out, n, d) for n, d in units(names)
+               if not (unit_dir(out, n, d) / "summary.json").is_file()]
+    if missing:
+        raise DataError(f"suite --merge: {len(missing)} of {2 * len(names)} unit folders missing "
+                        f"or without summary.json: {', '.join(str(m) for m in missing)} (run "
+                        f"their shards first; `suite --list` gives each folder's index)")
+    out_ = {}
+    for name in names:
+        got = {}
+        for d in DRIVERS:
+            f = unit_dir(out, name, d) / "summary.json"
+            try:
+                got[d] = json.loads(f.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as e:
+                raise DataError(f"suite --merge: cannot read {f}: {e}") from None
+        for key in ("end_s", "design"):
+            vals = {d: got[d].get(key) for d in DRIVERS}
+            if len(set(map(repr, vals.values()))) > 1:
+                raise DataError(f"suite --merge: {name}'s runs differ in {key} ("
+                                + ", ".join(f"{d} {v}" for d, v in vals.items())
+                                + "): run every shard with the same --end and --design")
+        out_[name] = got
+    return out_
+
+
+def merge(a, names: list[str]) -> int:
+    """The table, the checks, suite.md and suite.json from OUT/{name}-{driver}/summary.json."""
+    runs = _read_summaries(a.out, names)
+    rows, results, hard_failures = [], {}, []
+    for name in names:
+        learned, sumo = runs[name]["learned"], runs[name]["sumo"]
         if learned["driven_vehicles"] == 0:
             hard_failures.append(f"{name}: the server drove no vehicle")
         cs = checks(learned, sumo, name)
@@ -114,3 +174,61 @@ def run(a, open_session) -> int:
     for f in hard_failures:
         print(f"platoon_bridge suite: FAILED: {f}", flush=True)
     return EXIT_REGRESSION if hard_failures else EXIT_OK
+
+
+def shard(a) -> tuple[int, int] | None:
+    """(K, N) of ``--index K --of N`` (K from $JOB_COMPLETION_INDEX without --index), or None."""
+    if a.of is None:
+        if a.index is not None:
+            raise UsageError("--index K needs --of N (the number of shards)")
+        return None
+    if a.of < 1:
+        raise UsageError(f"--of {a.of}: the number of shards must be at least 1")
+    k = a.index
+    if k is None:
+        env = os.environ.get(INDEX_ENV)
+        if env is None:
+            raise UsageError(f"--of {a.of} needs --index K or ${INDEX_ENV} (set by a Kubernetes "
+                             f"Indexed Job)")
+        try:
+            k = int(env)
+        except ValueError:
+            raise UsageError(f"${INDEX_ENV}={env!r} is not an integer") from None
+        src = f"${INDEX_ENV}"
+    else:
+        src = "--index"
+    if not 0 <= k < a.of:
+        raise UsageError(f"{src} {k} out of range for --of {a.of}: the shard index must be in "
+                         f"0..{a.of - 1}")
+    return k, a.of
+
+
+def run(a, open_session) -> int:
+    if a.merge and (a.index is not None or a.of is not None or a.list):
+        raise UsageError("--merge runs nothing: it takes neither --index/--of nor --list")
+    if a.list and (a.index is not None or a.of is not None):
+        raise UsageError("--list takes neither --index nor --of")
+    names = scenario_names(a)
+    work = units(names)
+    if a.list:
+        for i, (name, driver) in enumerate(work):
+            print(f"{i:>3}  {name:<16} {driver:<8} {unit_dir(a.out, name, driver)}")
+        print(f"{len(work)} units (one unit per index: --of {len(work)}, the Job's completions)")
+        return EXIT_OK
+    if a.merge:
+        return merge(a, names)
+    sh = shard(a)
+    a.out.mkdir(parents=True, exist_ok=True)
+    if sh is None:
+        for name, driver in work:
+            run_unit(a, name, driver, open_session)
+        return merge(a, names)
+    k, n = sh
+    mine = [(i, name, driver) for i, (name, driver) in enumerate(work) if i % n == k]
+    for _, name, driver in mine:
+        run_unit(a, name, driver, open_session)
+    ran = ", ".join(f"{i} {unit_dir(a.out, name, driver)}" for i, name, driver in mine)
+    print(f"suite: shard {k} of {n} ran {len(mine)} of {len(work)} units"
+          + (f": {ran}" if mine else "") + "; `suite --merge` with the same --scenarios builds "
+          "the table", flush=True)
+    return EXIT_OK
