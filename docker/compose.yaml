@@ -3,6 +3,9 @@
 #   docker compose -f docker/compose.yaml up --build --abort-on-container-exit
 #   docker compose -f docker/compose.yaml cp sumo:/out ./out-compose     # or read the volume
 #
+# Without a registry (podman, docker/check.sh): build both images first (docker/README.md), then
+# `podman-compose -f docker/compose.yaml up --abort-on-container-exit` uses them.
+#
 # `sumo` waits for the server's gRPC health check, runs the shipped ring road (22 cars, 600 s)
 # with the learned model, writes summary.json and timespace.png to the `platoon-out` volume and
 # exits. Another scenario: `docker compose -f docker/compose.yaml run --rm sumo scenario
@@ -23,8 +26,8 @@ services:
       PLATOON_ALLOW_UNAUTHENTICATED: "true"
     networks: [sim]
     healthcheck:
-      # The same probe as the image's HEALTHCHECK: grpc.health.v1 on the gRPC port.
-      test: ["CMD", "/usr/local/bin/grpc_health_probe", "-addr=127.0.0.1:50051", "-service=platoon.v1.CarFollowing"]
+      # The same check as the image's HEALTHCHECK: grpc.health.v1 where PLATOON_LISTEN says.
+      test: ["CMD", "/usr/local/bin/platoon", "health", "--timeout", "2"]
       interval: 5s
       timeout: 3s
       retries: 5

@@ -5,7 +5,10 @@
 #   2. the SUMO bridge's tests: real Debian SUMO and a real `platoon serve` (scripts/sumo_tests.sh
 #      installs the Debian packages it needs when they are missing);
 #   3. the bridge as an installed package (scripts/package_tests.sh): `pip install ./sumo_scenarios`
-#      in a fresh venv with Debian's SUMO and in one with PyPI's, replay + exactness proof in each.
+#      in a fresh venv with Debian's SUMO and in one with PyPI's, replay + exactness proof in each;
+#   4. the containers (docker/check.sh): both images built with podman (installed when missing)
+#      and run: the server's token refusal and health, the compose demo, kube play of the
+#      Deployment and of Job indices, each compared with the same run without containers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-/var/tmp/platoon-target}"
@@ -16,3 +19,4 @@ cargo test --workspace --locked --features platoon-cli/train
 export PLATOON_BIN="$CARGO_TARGET_DIR/debug/platoon"
 bash scripts/sumo_tests.sh
 bash scripts/package_tests.sh
+bash docker/check.sh

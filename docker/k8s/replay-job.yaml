@@ -1,6 +1,7 @@
 # The i80-lane2 replay set, sharded across pods, against the servers of server.yaml.
 #
 #   kubectl apply -f docker/k8s/server.yaml          # first (and the platoon-token secret)
+#   kubectl apply -f docker/k8s/volumes.yaml         # the claims (fill platoon-data first)
 #   kubectl apply -f docker/k8s/replay-job.yaml
 #   kubectl wait --for=condition=complete job/platoon-replay --timeout=1h
 #
@@ -69,25 +70,3 @@ spec:
           persistentVolumeClaim: {claimName: platoon-data, readOnly: true}
         - name: out
           persistentVolumeClaim: {claimName: platoon-out}
----
-# The recorded data (fill it once, e.g. `kubectl cp` into a pod that mounts it); the replay pods
-# mount it read-only from several nodes. On a one-node cluster ReadWriteOnce is enough.
-apiVersion: v1
-kind: PersistentVolumeClaim
-metadata:
-  name: platoon-data
-spec:
-  accessModes: [ReadWriteMany]
-  resources:
-    requests: {storage: 2Gi}
----
-# Every shard writes its own folder: the claim must be writable from several nodes at once
-# (ReadWriteMany, e.g. NFS/CephFS/EFS), or set parallelism: 1.
-apiVersion: v1
-kind: PersistentVolumeClaim
-metadata:
-  name: platoon-out
-spec:
-  accessModes: [ReadWriteMany]
-  resources:
-    requests: {storage: 1Gi}

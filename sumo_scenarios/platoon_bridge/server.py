@@ -61,7 +61,10 @@ class LocalServer:
     def start(self) -> "LocalServer":
         cmd = [str(self.binary), "serve", "--listen", "127.0.0.1:0", "--metrics-listen", "off",
                "--model", self.model, *self.extra]
-        env = {k: v for k, v in os.environ.items() if not k.startswith("PLATOON_")}
+        # The caller's serve settings (PLATOON_LISTEN, PLATOON_TOKEN, …) are not this server's;
+        # where the shipped models are (PLATOON_MODELS_DIR, set in the SUMO image) is.
+        env = {k: v for k, v in os.environ.items()
+               if not k.startswith("PLATOON_") or k == "PLATOON_MODELS_DIR"}
         env.setdefault("PLATOON_LOG", "warn")
         import tempfile
         fd, name = tempfile.mkstemp(prefix="platoon-serve.", suffix=".log")

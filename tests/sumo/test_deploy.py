@@ -1,4 +1,5 @@
-"""docker/ and docs/: what can be checked without a Docker engine or a cluster.
+"""docker/ and docs/: what can be checked without a container engine or a cluster (docker/check.sh
+builds and runs the images with podman; these checks keep the files and the code in step).
 
 - every YAML file parses; the Dockerfiles' COPY sources exist; base images are pinned;
 - every `platoon serve` flag and PLATOON_* variable, every bridge command and flag named in
@@ -37,8 +38,10 @@ DOCKER = REPO / "docker"
 K8S = DOCKER / "k8s"
 DOCKERFILES = [DOCKER / "server.Dockerfile", DOCKER / "sumo.Dockerfile"]
 COMPOSE = DOCKER / "compose.yaml"
-YAMLS = [COMPOSE, K8S / "server.yaml", K8S / "replay-job.yaml"]
-TEXTS = [*DOCKERFILES, *YAMLS, DOCKER / "README.md", REPO / "docs" / "grpc.md"]
+YAMLS = [COMPOSE, K8S / "server.yaml", K8S / "replay-job.yaml", K8S / "sweep-job.yaml",
+         K8S / "volumes.yaml"]
+CHECK = DOCKER / "check.sh"
+TEXTS = [*DOCKERFILES, *YAMLS, DOCKER / "README.md", REPO / "docs" / "grpc.md", CHECK]
 CLIENT = REPO / "docs" / "examples" / "python_client.py"
 TOKEN = "test-token-0123456789abcdef"
 HEALTH_SERVICE = "platoon.v1.CarFollowing"
@@ -57,6 +60,18 @@ def dockerfile(path: Path) -> list[tuple[str, str]]:
         if s and not s.startswith("#"):
             ins, _, rest = s.partition(" ")
             out.append((ins.upper(), rest.strip()))
+    return out
+
+
+def dockerfile_args(path: Path) -> dict[str, str]:
+    """The defaults of the ARGs declared before the first FROM (the base images)."""
+    out = {}
+    for ins, rest in dockerfile(path):
+        if ins == "FROM":
+            break
+        if ins == "ARG":
+            k, _, v = rest.partition("=")
+            out[k] = v
     return out
 
 
@@ -189,14 +204,17 @@ class Files(unittest.TestCase):
                     self.assertIsInstance(d, dict)
 
     def test_dockerfile_copy_sources_exist_and_bases_pinned(self):
+        check = CHECK.read_text()
         for f in DOCKERFILES:
             stages = set()
+            args = dockerfile_args(f)
             for ins, rest in dockerfile(f):
                 if ins == "FROM":
                     toks = rest.split()
-                    image = toks[0]
-                    self.assertRegex(image, r":[0-9A-Za-z][\w.-]*$", f"{f.name}: {image} unpinned")
-                    self.assertNotIn(":latest", image)
+                    image = re.sub(r"\$\{(\w+)\}", lambda m: args[m.group(1)], toks[0])
+                    if image not in stages:
+                        self.assertRegex(image, r":[0-9A-Za-z][\w.-]*$", f"{f.name}: {image} unpinned")
+                        self.assertNotIn(":latest", image)
                     if len(toks) == 3 and toks[1].upper() == "AS":
                         stages.add(toks[2])
                 if ins == "COPY":
@@ -208,12 +226,18 @@ class Files(unittest.TestCase):
                         continue
                     for src in toks[:-1]:
                         with self.subTest(f=f.name, src=src):
-                            self.assertTrue((REPO / src).exists(), f"{f.name}: COPY {src}: missing")
+                            if src.startswith("docker/dist/"):
+                                # Built outside (not in git): check.sh puts it there.
+                                self.assertIn(src, check, f"{f.name}: COPY {src}: nothing makes it")
+                            else:
+                                self.assertTrue((REPO / src).exists(), f"{f.name}: COPY {src}: missing")
             ignore = (f.with_name(f.name + ".dockerignore")).read_text().split()
             for ins, rest in dockerfile(f):
                 if ins == "COPY" and "--from" not in rest:
                     for src in rest.split()[:-1]:
                         self.assertNotIn(src.rstrip("/"), ignore, f"{f.name}: {src} is ignored")
+            # check.sh builds each Dockerfile with its own ignore file.
+            self.assertIn('--ignorefile "$file.dockerignore"', check)
 
     def test_server_dockerfile_shape(self):
         instr = dockerfile(DOCKER / "server.Dockerfile")
@@ -222,7 +246,14 @@ class Files(unittest.TestCase):
         self.assertIn("platoon", (REPO / "crates/cli/Cargo.toml").read_text())
         users = [r for i, r in instr if i == "USER"]
         self.assertTrue(users and not users[-1].startswith(("0", "root")), users)
-        self.assertTrue(any(i == "HEALTHCHECK" and "grpc_health_probe" in r for i, r in instr))
+        # Its own health check (no downloaded probe), asking where PLATOON_LISTEN says.
+        [hc] = [r for i, r in instr if i == "HEALTHCHECK"]
+        self.assertEqual(yaml.safe_load(hc[hc.index("CMD") + 3:])[:2], ["/usr/local/bin/platoon", "health"])
+        self.assertNotIn("--addr", hc)
+        # Both binary sources: built inside (the default, last stage) or prebuilt (check.sh).
+        froms = [r.split() for i, r in instr if i == "FROM"]
+        self.assertEqual([f[-1] for f in froms][-2:], ["prebuilt", "server"])
+        self.assertIn("--target prebuilt", CHECK.read_text())
         entry = [r for i, r in instr if i == "ENTRYPOINT"][-1]
         self.assertEqual(yaml.safe_load(entry), ["/usr/local/bin/platoon", "serve"])
         env = dockerfile_env(DOCKER / "server.Dockerfile")
@@ -248,6 +279,14 @@ class Files(unittest.TestCase):
         self.assertEqual(env["PYTHONPATH"], f"{workdir}/sumo_scenarios")
         copies = {r.split()[-1].rstrip("/") for i, r in instr if i == "COPY"}
         self.assertLessEqual({"./proto", "./sumo_scenarios"}, copies)
+        # The `platoon` binary (the replay asks it for the windows) and the models come from
+        # the server image, the one compose builds; the models where PLATOON_MODELS_DIR says.
+        args = dockerfile_args(DOCKER / "sumo.Dockerfile")
+        self.assertEqual(args["SERVER_IMAGE"], load_all(COMPOSE)[0]["services"]["server"]["image"])
+        self.assertIn("COPY --from=platoon /usr/local/bin/platoon /usr/local/bin/platoon",
+                      [f"{i} {r}" for i, r in instr])
+        self.assertIn(f"COPY --from=platoon {env['PLATOON_MODELS_DIR']} {env['PLATOON_MODELS_DIR']}",
+                      [f"{i} {r}" for i, r in instr])
 
     def test_serve_flags_and_env_exist(self):
         text = serve_help()
@@ -264,10 +303,12 @@ class Files(unittest.TestCase):
         sources = "".join(p.read_text() for p in
                           [*REPO.glob("crates/*/src/**/*.rs"),
                            *REPO.glob("sumo_scenarios/platoon_bridge/*.py")])
+        shell = "".join(p.read_text() for p in REPO.glob("scripts/*.sh"))
         for f in [*TEXTS, CLIENT]:
             for var in sorted(set(re.findall(r"\bPLATOON_[A-Z_]+\b", f.read_text()))):
                 with self.subTest(file=f.name, var=var):
-                    self.assertTrue(f"[env: {var}" in text or f'"{var}"' in sources,
+                    self.assertTrue(f"[env: {var}" in text or f'"{var}"' in sources
+                                    or re.search(rf"\$\{{?{var}\b", shell),
                                     f"{f.name}: {var} is read by nothing")
 
     def bridge_invocations(self) -> list[tuple[str, str, list[str]]]:
@@ -306,15 +347,12 @@ class Files(unittest.TestCase):
             self.assertEqual((REPO / b["dockerfile"]).resolve(), (DOCKER / df).resolve())
             self.assertTrue(s[name]["image"])
         self.assertEqual(s["sumo"]["depends_on"]["server"]["condition"], "service_healthy")
-        # The health check is the probe the server image ships, on the gRPC port.
+        # The health check is the image's own: `platoon health`, where PLATOON_LISTEN says.
         test = s["server"]["healthcheck"]["test"]
         self.assertEqual(test[0], "CMD")
-        sinstr = dockerfile(DOCKER / "server.Dockerfile")
-        probe_dst = [r.split()[-1] for i, r in sinstr if i == "COPY" and "probe" in r][0]
-        self.assertEqual(test[1], probe_dst)
+        self.assertEqual(test[1:3], ["/usr/local/bin/platoon", "health"])
+        self.assertNotIn("--addr", test)
         env = dockerfile_env(DOCKER / "server.Dockerfile")
-        self.assertIn(f"-addr=127.0.0.1:{port_of(env['PLATOON_LISTEN'])}", test)
-        self.assertIn(f"-service={HEALTH_SERVICE}", test)
         # The scenario talks to the service `server` on its gRPC port, writes into the volume.
         cmd = s["sumo"]["command"]
         server_addr = cmd[cmd.index("--server") + 1]
@@ -335,9 +373,6 @@ class Files(unittest.TestCase):
         instr = dockerfile(DOCKER / "server.Dockerfile")
         exposed = {int(p) for i, r in instr if i == "EXPOSE" for p in r.split()}
         self.assertEqual(exposed, {grpc_port, metrics_port})
-        hc = [r for i, r in instr if i == "HEALTHCHECK"][0]
-        self.assertIn(f"-addr=127.0.0.1:{grpc_port}", hc)
-        self.assertIn(f"-service={HEALTH_SERVICE}", hc)
 
         dep = k8s("Deployment", K8S / "server.yaml")
         svc = k8s("Service", K8S / "server.yaml")
@@ -383,11 +418,46 @@ class Files(unittest.TestCase):
         mounts = {m["mountPath"]: m["name"] for m in jctr["volumeMounts"]}
         self.assertIn(env["PLATOON_DATA_DIR"]["value"], mounts)
         self.assertIn(env["OUT_DIR"]["value"], mounts)
-        claims = {d["metadata"]["name"] for d in load_all(K8S / "replay-job.yaml")
+        claims = {d["metadata"]["name"] for d in load_all(K8S / "volumes.yaml")
                   if d["kind"] == "PersistentVolumeClaim"}
         for v in spec["template"]["spec"]["volumes"]:
             self.assertIn(v["persistentVolumeClaim"]["claimName"], claims)
         self.assertEqual(jctr["command"][0], "/bin/sh")
+
+    def test_suite_and_sweep_jobs(self):
+        """One unit per index: completions = UNITS = the number of units the bridge lists; the
+        same image, server, token and claims as the replay Job."""
+        replay = k8s("Job", K8S / "replay-job.yaml")["spec"]["template"]["spec"]["containers"][0]
+        renv = {e["name"]: e for e in replay["env"]}
+        claims = {d["metadata"]["name"] for d in load_all(K8S / "volumes.yaml")}
+        jobs = {d["metadata"]["name"]: d for d in load_all(K8S / "sweep-job.yaml")}
+        self.assertEqual(set(jobs), {"platoon-suite", "platoon-sweep"})
+        p = support.run_bridge("suite", "--list", "--out", str(support.tmpdir("suite-list")),
+                               timeout=120)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        listed = int(re.search(r"^(\d+) units", p.stdout, re.M).group(1))
+        p = subprocess.run(["bash", str(REPO / "scripts/sweep_generated.sh"),
+                            str(support.tmpdir("sweep-list")), "--list"],
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        sweep_units = int(re.search(r"^(\d+) units", p.stdout, re.M).group(1))
+        for name, units in (("platoon-suite", listed), ("platoon-sweep", sweep_units)):
+            with self.subTest(job=name):
+                spec = jobs[name]["spec"]
+                self.assertEqual(spec["completionMode"], "Indexed")
+                [ctr] = spec["template"]["spec"]["containers"]
+                env = {e["name"]: e for e in ctr["env"]}
+                self.assertEqual(int(env["UNITS"]["value"]), spec["completions"])
+                self.assertEqual(spec["completions"], units)
+                self.assertEqual(ctr["image"], replay["image"])
+                self.assertEqual(env["PLATOON_TOKEN"]["valueFrom"], renv["PLATOON_TOKEN"]["valueFrom"])
+                server = env.get("SERVER_ADDR", env.get("PLATOON_SERVER"))["value"]
+                self.assertEqual(server, renv["SERVER_ADDR"]["value"])
+                self.assertTrue(env["OUT_DIR"]["value"].startswith("/out/"))
+                for v in spec["template"]["spec"]["volumes"]:
+                    self.assertIn(v["persistentVolumeClaim"]["claimName"], claims)
+                self.assertIn('--of "$UNITS"', ctr["args"][0])
+                self.assertEqual(spec["template"]["spec"]["securityContext"]["runAsUser"], 10001)
 
 
 class RealServer(unittest.TestCase):
@@ -412,6 +482,16 @@ class RealServer(unittest.TestCase):
         self.assertTrue(s.address.startswith("0.0.0.0:"), s.address)
         for service in ("", HEALTH_SERVICE):
             self.assertEqual(health(s.local(), service), 1, f"health {service!r}")
+        # The image's HEALTHCHECK command as written, under the image's environment with the
+        # port this server got: `platoon health` finds the server through PLATOON_LISTEN.
+        [hc] = [r for i, r in dockerfile(DOCKER / "server.Dockerfile") if i == "HEALTHCHECK"]
+        cmd = yaml.safe_load(hc[hc.index("CMD") + 3:])
+        env = {k: v for k, v in os.environ.items() if not k.startswith("PLATOON_")}
+        env["PLATOON_LISTEN"] = s.address
+        p = subprocess.run([str(support.binary()), *cmd[1:]], capture_output=True, text=True,
+                           env=env, timeout=60)
+        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+        self.assertTrue(p.stdout.startswith(f"SERVING {HEALTH_SERVICE}"), p.stdout)
         self.assertTrue(s.metrics.startswith("0.0.0.0:"), s.metrics)
         url = f"http://{s.metrics.replace('0.0.0.0', '127.0.0.1')}/metrics"
         with urllib.request.urlopen(url, timeout=10) as r:
