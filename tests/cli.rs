@@ -735,3 +735,62 @@ fn calibrate_writes_a_model_that_eval_uses() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("hash"));
 }
+
+/// `platoon safety-audit` on a real file: the counts partition the judged steps, the table's
+/// `all` row is the sum of the sources, a file audited alone gives its source's row of the whole
+/// folder, and a stricter frame (a larger minGap) changes more of the same recorded steps.
+#[test]
+fn safety_audit_counts_recorded_steps_the_frame_would_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = data_dir().join("platoons/ngsim_i80_emd_durraniu.csv.gz");
+    let audit = |extra: &[&str], name: &str| -> serde_json::Value {
+        let json = dir.path().join(name);
+        let mut args = vec!["safety-audit", "--json", json.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let table = ok(&args);
+        assert!(table.contains("| all |"), "{table}");
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    let changed = |r: &serde_json::Value| -> (u64, u64) {
+        let all = &r["all"];
+        let steps = all["steps"].as_u64().unwrap();
+        let unchanged = all["by_change"]["unchanged"].as_u64().unwrap_or(0);
+        (steps - unchanged, steps)
+    };
+    let whole = audit(&[], "whole.json");
+    let mut sum = 0;
+    for (source, c) in whole["by_source"].as_object().unwrap() {
+        let steps = c["steps"].as_u64().unwrap();
+        let by: u64 = c["by_change"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_u64().unwrap())
+            .sum();
+        assert_eq!(by, steps, "{source}: the causes partition the steps");
+        sum += steps;
+    }
+    assert_eq!(whole["all"]["steps"].as_u64().unwrap(), sum);
+    let f = file.to_str().unwrap();
+    let one = audit(&["--file", f], "one.json");
+    assert_eq!(
+        one["all"], whole["by_source"]["ngsim_i80_emd_durraniu"],
+        "the file alone is its source's row"
+    );
+    let (c_default, steps) = changed(&one);
+    assert!(steps > 1000, "{steps} steps judged");
+    let (c_lax, s_lax) = changed(&audit(&["--file", f, "--min-gap", "0.5"], "lax.json"));
+    let (c_strict, s_strict) = changed(&audit(&["--file", f, "--min-gap", "10"], "strict.json"));
+    assert_eq!(
+        (s_lax, s_strict),
+        (steps, steps),
+        "the same steps are judged"
+    );
+    assert!(
+        c_lax <= c_default && c_default < c_strict,
+        "changed steps: minGap 0.5 m {c_lax}, 2.5 m {c_default}, 10 m {c_strict}"
+    );
+    let bad = platoon(&["safety-audit", "--file", f, "--dt", "0"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--dt 0"));
+}

@@ -20,6 +20,7 @@ mod model_cmd;
 mod models;
 mod plots;
 mod progress;
+mod safety_cmd;
 mod score_cmd;
 mod serve_cmd;
 #[cfg(feature = "train")]
@@ -92,6 +93,11 @@ enum Command {
     /// What the server image's HEALTHCHECK and compose's healthcheck run. No token is needed
     /// (health is open on an authenticated server).
     Health(health_cmd::HealthArgs),
+    /// Would the drop-in frame have changed what real drivers did? Every follower step of the
+    /// recorded platoons, as if the record were the model's command, through the server's full
+    /// frame (vType limits, safe speed behind the leader, bumper gap at the end of the step):
+    /// the share changed, per source and by the limit that bound.
+    SafetyAudit(Box<safety_cmd::SafetyAuditArgs>),
     /// Fit IDM's parameters (a, b, v0, s0, T; δ = 4) to a split's training windows by
     /// minimising the closed-loop platoon-generation MAE (Nelder–Mead, bounds from the
     /// literature, seeded restarts chosen on the validation windows); writes a model folder that
@@ -281,6 +287,7 @@ fn main() -> ExitCode {
         #[cfg(not(feature = "train"))]
         Command::Experiment(_) => not_built("experiment"),
         Command::Serve(a) => serve_cmd::run(&a),
+        Command::SafetyAudit(a) => safety_cmd::run(&a),
         Command::Health(a) => match health_cmd::run(&a) {
             Ok(code) => return code,
             Err(e) => Err(e),

@@ -42,6 +42,17 @@ pub fn epochs(len: u64, what: &str) -> ProgressBar {
     pb
 }
 
+/// A bar over `len` files; the message names the one being read.
+pub fn files(len: u64) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template("files {pos}/{len} [{bar:25}] {msg}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    pb
+}
+
 /// A spinner for work of unknown length.
 pub fn spinner(what: &str) -> ProgressBar {
     let pb = ProgressBar::new_spinner();

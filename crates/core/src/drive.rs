@@ -638,6 +638,83 @@ pub fn decide_in(
     }
 }
 
+/// Why the drop-in frame changed a command ([`audit`]), the binding limit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Change {
+    /// Not changed (within 1e-9 m/s²).
+    None,
+    /// The vehicle type's accel or comfortable decel (what the driver does by choice).
+    VehicleLimits,
+    /// The allowed speed (the road's limit × speed factor, the vType's maxSpeed).
+    AllowedSpeed,
+    /// The stopping condition ([`safe_speed`]): after this step the vehicle could no longer stop
+    /// behind the leader braking at its decel (Krauss's safe speed, Gipps's braking condition),
+    /// keeping minGap.
+    StoppingDistance,
+    /// The bumper gap at the end of the step ([`next_step_speed`]) would be below minGap.
+    EndOfStepGap,
+}
+
+impl Change {
+    /// Every change, in order.
+    pub const ALL: [Change; 5] = [
+        Change::None,
+        Change::VehicleLimits,
+        Change::AllowedSpeed,
+        Change::StoppingDistance,
+        Change::EndOfStepGap,
+    ];
+
+    /// A short name for tables and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Change::None => "unchanged",
+            Change::VehicleLimits => "vehicle_limits",
+            Change::AllowedSpeed => "allowed_speed",
+            Change::StoppingDistance => "stopping_distance",
+            Change::EndOfStepGap => "end_of_step_gap",
+        }
+    }
+}
+
+/// The server's full frame ([`decide`], no domain: the command at full weight) applied to
+/// `command`, an acceleration someone chose behind a leader (a recorded driver's, to ask whether
+/// the frame is stricter than real drivers), and the limit that changed it. Without a leader or
+/// stop point the fallback drives and the command is not the one judged: call it with one.
+pub fn audit(command: f64, situation: &Situation, dt: Seconds) -> (Decision, Change) {
+    let d = decide(command, situation, None, dt);
+    let got = d.accel.get();
+    if (got - command).abs() <= 1e-9 {
+        return (d, Change::None);
+    }
+    let lim = &situation.limits;
+    let (dt, v) = (dt.get(), situation.input.speed.get());
+    let chosen = command.min(lim.accel.get()).max(-lim.decel.get());
+    let allowed = chosen.min(((lim.allowed_speed.get() - v) / dt).max(-lim.decel.get()));
+    if got >= allowed - 1e-9 {
+        let change = if allowed < chosen - 1e-9 {
+            Change::AllowedSpeed
+        } else {
+            Change::VehicleLimits
+        };
+        return (d, change);
+    }
+    // An obstacle bound it: the stricter of the two conditions at the comfortable decel.
+    let change = situation
+        .obstacle()
+        .map(|o| {
+            let stop = safe_speed(&o, lim.decel.get(), lim.min_gap.get(), dt);
+            let gap = next_step_speed(&o, lim.min_gap.get(), dt);
+            if stop <= gap {
+                Change::StoppingDistance
+            } else {
+                Change::EndOfStepGap
+            }
+        })
+        .unwrap_or(Change::VehicleLimits);
+    (d, change)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1028,5 +1105,31 @@ mod tests {
     fn same_dt_tolerates_rounding_only() {
         assert!(same_dt(Seconds(0.1 + 0.2), Seconds(0.3)));
         assert!(!same_dt(Seconds(0.5), Seconds(0.5001)));
+    }
+
+    #[test]
+    fn audit_names_the_limit_that_binds() {
+        let dt = Seconds(0.5);
+        // Far behind a leader at the same speed: a gentle command passes.
+        let open = situation(10.0, 10.0, 60.0, true);
+        assert_eq!(audit(0.3, &open, dt).1, Change::None);
+        // Harder than the vType accel (1.4) or decel (2.0): its limits.
+        assert_eq!(audit(3.0, &open, dt).1, Change::VehicleLimits);
+        assert_eq!(audit(-3.0, &open, dt).1, Change::VehicleLimits);
+        // Above the allowed speed (30 m/s).
+        assert_eq!(
+            audit(1.0, &situation(29.8, 29.8, 200.0, true), dt).1,
+            Change::AllowedSpeed
+        );
+        // Closing in on a slow leader 12 m ahead at 15 m/s: it could not stop behind it.
+        let (d, c) = audit(0.0, &situation(15.0, 5.0, 12.0, true), dt);
+        assert_eq!(c, Change::StoppingDistance);
+        assert!(d.accel.get() < 0.0);
+        // Standing 1 m short of minGap behind a standing leader, asked to creep on.
+        let (_, c) = audit(0.5, &situation(0.0, 0.0, 4.7 + 1.0, true), dt);
+        assert!(
+            matches!(c, Change::StoppingDistance | Change::EndOfStepGap),
+            "{c:?}"
+        );
     }
 }

@@ -60,7 +60,7 @@ pub mod units;
 
 pub use card::{InputDefinition, ModelCard, ModelKind};
 pub use drive::{
-    DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, Frame, OperatingDomain, PassPoint,
+    Change, DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, Frame, OperatingDomain, PassPoint,
     Situation, VehicleLimits, same_dt,
 };
 pub use ensemble::{Ensemble, EnsembleError};
