@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -21,7 +22,9 @@ def _server_args(p: argparse.ArgumentParser) -> None:
                         "for this run (idm, int-lstm or a checkpoint folder); the binary is "
                         "$PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target "
                         "{release,debug}/platoon")
-    g.add_argument("--token", help="bearer token, if the server requires one")
+    # From the environment by default: a token on the command line shows in process listings.
+    g.add_argument("--token", default=os.environ.get("PLATOON_TOKEN") or None,
+                   help="bearer token, if the server requires one (default $PLATOON_TOKEN)")
     g.add_argument("--connect-timeout", type=float, default=5.0, metavar="S")
     g.add_argument("--on-server-loss", choices=("fail", "sumo"), default="fail",
                    help="when the server is lost mid-run: stop (exit 4), or let SUMO's own "

@@ -57,15 +57,18 @@ def tmpdir(name: str) -> Path:
     return p
 
 
-def run_bridge(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+def run_bridge(*args: str, timeout: float = 600,
+               env_extra: dict[str, str] | None = None) -> subprocess.CompletedProcess:
     """`python3 -m platoon_bridge ARGS` as a subprocess (the user's command line; the installed
-    `platoon-bridge` script under PLATOON_BRIDGE_INSTALLED=1)."""
+    `platoon-bridge` script under PLATOON_BRIDGE_INSTALLED=1), with `env_extra` added to the
+    environment."""
     if INSTALLED:
         env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
         cmd = [str(Path(sys.executable).parent / "platoon-bridge")]
     else:
         env = dict(os.environ, PYTHONPATH=str(SCEN))
         cmd = [sys.executable, "-m", "platoon_bridge"]
+    env.update(env_extra or {})
     return subprocess.run([*cmd, *args], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=timeout)
 

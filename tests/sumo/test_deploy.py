@@ -523,6 +523,22 @@ class RealServer(unittest.TestCase):
             self.assertIn("closed: 10 steps", p.stdout)
 
 
+class BridgeToken(unittest.TestCase):
+    def test_bridge_reads_the_token_from_the_environment(self):
+        """A Job passes the token in the environment; the bridge's --token defaults to it."""
+        with Server({"PLATOON_TOKEN": TOKEN}, ["--listen", "127.0.0.1:0", "--metrics-listen",
+                                               "off", "--model", "idm"], cwd=REPO) as s:
+            self.assertIsNotNone(s.address, s.stderr)
+            args = ("scenario", "--server", s.address, "--config", "ring", "--end", "5")
+            p = support.run_bridge(*args, "--out", str(support.tmpdir("token-env")),
+                                   env_extra={"PLATOON_TOKEN": TOKEN}, timeout=300)
+            self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+            p = support.run_bridge(*args, "--out", str(support.tmpdir("token-none")),
+                                   env_extra={"PLATOON_TOKEN": ""}, timeout=300)
+            self.assertEqual(p.returncode, 5, p.stdout + p.stderr)
+            self.assertIn("UNAUTHENTICATED", p.stdout + p.stderr)
+
+
 class ExampleClient(unittest.TestCase):
     def test_runs_against_idm_and_int_lstm(self):
         for model in ("idm", "int-lstm"):
