@@ -22,7 +22,7 @@ services:
       PLATOON_MODEL: int-lstm
       # The network below is internal (no published port, no route out): the only client is
       # the `sumo` service, so the demo runs without a token. Anywhere a port is published,
-      # remove this line and set PLATOON_TOKEN instead (and --token on the bridge).
+      # remove this line and set PLATOON_TOKEN instead (on both services: the bridge reads it).
       PLATOON_ALLOW_UNAUTHENTICATED: "true"
     networks: [sim]
     healthcheck:

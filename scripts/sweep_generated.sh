@@ -19,7 +19,7 @@
 #       unit's summary.json must be there).
 #   bash scripts/sweep_generated.sh OUT --list     runs nothing: the units with their indices and
 #       their number (a Job's completions for one unit per index).
-# PLATOON_SERVER=HOST:PORT: the learned runs use that server (and --token "$PLATOON_TOKEN" when
+# PLATOON_SERVER=HOST:PORT: the learned runs use that server (the bridge reads $PLATOON_TOKEN when
 # PLATOON_TOKEN is set) instead of a local `--spawn-server int-lstm`, with or without the options above.
 #
 # Needs Debian's sumo and sumo-tools (scripts/install_deps.sh) and a built `platoon` binary
@@ -162,7 +162,7 @@ fi
 
 learned=(--spawn-server int-lstm)
 if [ -n "${PLATOON_SERVER:-}" ]; then
-    learned=(--server "$PLATOON_SERVER"); [ -n "${PLATOON_TOKEN:-}" ] && learned+=(--token "$PLATOON_TOKEN")
+    learned=(--server "$PLATOON_SERVER")    # the bridge reads $PLATOON_TOKEN itself
 fi
 i=-1 ran=""
 for name in $NAMES; do

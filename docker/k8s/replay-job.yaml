@@ -58,7 +58,9 @@ spec:
               EOF
               )
               if [ -z "$ids" ]; then echo "shard $JOB_COMPLETION_INDEX of $SHARDS: no windows"; exit 0; fi
-              exec python3 -m platoon_bridge replay --server "$SERVER_ADDR" --token "$PLATOON_TOKEN" \
+              # The bridge reads the token from PLATOON_TOKEN (not on the command line, where
+              # any process listing in the pod would show it).
+              exec python3 -m platoon_bridge replay --server "$SERVER_ADDR" \
                 --split i80-lane2 --windows "$ids" --out "$OUT_DIR/shard-$JOB_COMPLETION_INDEX"
           volumeMounts:
             - {name: data, mountPath: /data, readOnly: true}

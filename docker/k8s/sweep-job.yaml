@@ -51,7 +51,8 @@ spec:
           command: ["/bin/sh", "-ec"]
           args:
             - |
-              exec python3 -m platoon_bridge suite --server "$SERVER_ADDR" --token "$PLATOON_TOKEN" \
+              # The token: PLATOON_TOKEN, which the bridge reads (never on the command line).
+              exec python3 -m platoon_bridge suite --server "$SERVER_ADDR" \
                 --of "$UNITS" $SUITE_ARGS --out "$OUT_DIR"
           volumeMounts:
             - {name: out, mountPath: /out}
