@@ -16,7 +16,8 @@
 #      suite and sweep Jobs (k8s/sweep-job.yaml), against that one server; each equal to the same
 #      shard or unit run directly; the suite's units merged into the table a local run prints.
 #
-#   bash docker/check.sh            (about 15 min cold on 2 cores; writes $CHECK_WORK)
+#   bash docker/check.sh     (7 min on 2 cores with no image present and the binary built, plus a
+#                            cold release build the first time; writes $CHECK_WORK)
 #
 # Environment: PLATOON_DATA_DIR (recorded data for the replay shard; default ../shared/data),
 # CARGO_TARGET_DIR (default /var/tmp/platoon-target), CHECK_WORK (default /var/tmp/platoon-check).

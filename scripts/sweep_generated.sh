@@ -19,8 +19,8 @@
 #       unit's summary.json must be there).
 #   bash scripts/sweep_generated.sh OUT --list     runs nothing: the units with their indices and
 #       their number (a Job's completions for one unit per index).
-# PLATOON_SERVER=HOST:PORT: the learned runs use that server (the bridge reads $PLATOON_TOKEN when
-# PLATOON_TOKEN is set) instead of a local `--spawn-server int-lstm`, with or without the options above.
+# PLATOON_SERVER=HOST:PORT: the learned runs use that server instead of a local `--spawn-server
+# int-lstm`, with or without the options above (its token, if any: $PLATOON_TOKEN, read by the bridge).
 #
 # Needs Debian's sumo and sumo-tools (scripts/install_deps.sh) and a built `platoon` binary
 # ($PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target {release,debug}/platoon).

@@ -62,6 +62,8 @@ struct Count {
     steps: u64,
     /// Steps whose record is implausible (left out of `steps`).
     implausible: u64,
+    /// Spans that could not be resampled to dt (too short, a hole in time): not stepped.
+    unusable_spans: u64,
     /// Judged steps by the limit that changed them (`unchanged` included).
     by_change: BTreeMap<&'static str, u64>,
     /// Sum of |frame − record| over the changed steps (m/s²).
@@ -80,6 +82,7 @@ impl Count {
     fn add(&mut self, other: &Count) {
         self.steps += other.steps;
         self.implausible += other.implausible;
+        self.unusable_spans += other.unusable_spans;
         for (k, v) in &other.by_change {
             *self.by_change.entry(k).or_default() += v;
         }
@@ -102,15 +105,15 @@ fn audit_span(
     a: &SafetyAuditArgs,
     limits: &VehicleLimits,
     count: &mut Count,
-) -> Result<()> {
+) {
     let opts = PrepareOptions {
         dt: Seconds(a.dt),
         ..PrepareOptions::default()
     };
-    let r = match resample(span, &opts) {
-        Ok(r) => r,
-        // Too short or uneven spans cannot be stepped; `platoon data summary` reports them.
-        Err(_) => return Ok(()),
+    let Ok(r) = resample(span, &opts) else {
+        // Too short or uneven: it cannot be stepped (counted, and said in the table).
+        count.unusable_spans += 1;
+        return;
     };
     let dt = a.dt;
     for f in 1..r.x.len() {
@@ -151,7 +154,6 @@ fn audit_span(
             }
         }
     }
-    Ok(())
 }
 
 fn pct(n: u64, d: u64) -> String {
@@ -211,7 +213,7 @@ pub fn run(a: &SafetyAuditArgs) -> Result<()> {
                 a,
                 &limits,
                 by_source.entry(span.source.clone()).or_default(),
-            )?;
+            );
         }
         bar.inc(1);
     }
@@ -236,8 +238,8 @@ pub fn run(a: &SafetyAuditArgs) -> Result<()> {
     for c in causes {
         print!(" {} % |", c.name());
     }
-    println!(" mean change m/s² | implausible (left out) |");
-    println!("|---|---|---|{}---|---|", "---|".repeat(causes.len()));
+    println!(" mean change m/s² | implausible steps (left out) | spans not steppable |");
+    println!("|---|---|---|{}---|---|---|", "---|".repeat(causes.len()));
     for (name, c) in by_source.iter().chain([(&"all".to_string(), &all)]) {
         print!("| {name} | {} | {} |", c.steps, pct(c.changed(), c.steps));
         for cause in causes {
@@ -249,7 +251,7 @@ pub fn run(a: &SafetyAuditArgs) -> Result<()> {
         } else {
             "-".into()
         };
-        println!(" {mean} | {} |", c.implausible);
+        println!(" {mean} | {} | {} |", c.implausible, c.unusable_spans);
     }
     if let Some(path) = &a.json {
         let report = Report {
