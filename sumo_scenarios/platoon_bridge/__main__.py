@@ -77,10 +77,10 @@ def _session(a, client_name: str, dt: float, drop_in: bool = False):
                 safety["max_decel_mps2"] = a.max_decel
             if getattr(a, "max_accel", None) is not None:
                 safety["max_accel_mps2"] = a.max_accel
-            # In the ``sumo`` design SUMO keeps the safety rules; the server keeps the model's.
+            # SUMO keeps the safety rules of a drop-in run; the server keeps the model's.
             session = client.open_session(
                 dt, client_name=client_name, safety=safety or None, drop_in=drop_in,
-                simulator_keeps_safety=drop_in and getattr(a, "design", "sumo") == "sumo")
+                simulator_keeps_safety=drop_in)
             try:
                 yield session
             finally:
@@ -93,15 +93,15 @@ def _session(a, client_name: str, dt: float, drop_in: bool = False):
 
 
 def _design_args(p) -> None:
-    p.add_argument("--design", choices=("bridge", "sumo"), default="sumo",
-                   help="bridge: driven vehicles under speed mode 0, junctions, signals, stops and "
-                        "lanes kept by the bridge's own rules (the shipped suite's gate); sumo: "
-                        "SUMO keeps every rule (speed mode 27: the model commands the speed "
-                        "behind a leader, SUMO's own model drives on a free road, at junction "
-                        "approaches and wherever its lane changer asks for less; see "
-                        "sumo_scenarios/README.md)")
+    p.add_argument("--design", choices=("sumo",), default="sumo",
+                   help="sumo, the only design: SUMO keeps every rule (speed mode 27: the model "
+                        "commands the speed behind a leader, SUMO's own model drives on a free "
+                        "road, at junction approaches and wherever its lane changer asks for "
+                        "less; see sumo_scenarios/README.md). The former 'bridge' design (speed "
+                        "mode 0, SUMO's rules re-implemented in Python) is removed; the flag is "
+                        "accepted for one more release")
     p.add_argument("--twin", action="store_true",
-                   help="sumo design: commanded vehicles of a vType whose car-following model "
+                   help="commanded vehicles of a vType whose car-following model "
                         "is not a safe-speed bound (IDM, ACC, ...) run on a Krauss twin without "
                         "dawdling, so that the model may follow closer than that model would "
                         "(measured: SUMO's lane changing then differs; off by default)")
@@ -170,14 +170,13 @@ def cmd_scenario(a) -> int:
     fail_on = _fail_on(a.fail_on)
     if a.sumo_only:
         res = scenario.run(cfg, None, vtypes, a.end, use_traci=a.traci, seed=a.seed,
-                           on_server_loss=a.on_server_loss, design=a.design)
+                           on_server_loss=a.on_server_loss)
     else:
         with _session(a, f"platoon_bridge scenario {cfg.name}", scenario.step_length(cfg),
                       drop_in=True) as s:
             res = scenario.run(cfg, s, vtypes, a.end, use_traci=a.traci, seed=a.seed,
                                on_server_loss=a.on_server_loss,
-                               leader_length_as=a.leader_length_as, design=a.design,
-                               twin=a.twin)
+                               leader_length_as=a.leader_length_as, twin=a.twin)
     summary = scenario.write_outputs(a.out, res)
     scenario.print_summary(summary)
     files = "summary.json" + (",timespace.png" if "file" in summary.get("timespace", {}) else "")
@@ -341,9 +340,9 @@ def main(argv=None) -> int:
                                     "tripinfo-output; exit 1 when a measure is off")
     _server_args(n)
     n.add_argument("--config", required=True, help="`ring`, `onramp` (shipped) or a .sumocfg path")
-    n.add_argument("--design", choices=("bridge", "sumo"), default="sumo",
-                   help="which bridge design is tested (see scenario --help)")
-    n.add_argument("--twin", action="store_true", help="sumo design: bounding twins (see scenario --help)")
+    n.add_argument("--design", choices=("sumo",), default="sumo",
+                   help="the bridge's design (the only one; see scenario --help)")
+    n.add_argument("--twin", action="store_true", help="bounding twins (see scenario --help)")
     n.add_argument("--seeds", type=int, default=5, help="SUMO-alone runs, seeds SEED.. (default 5)")
     n.add_argument("--seed", type=int, default=1)
     n.add_argument("--end", type=float, help="simulated seconds (default: the config's end)")

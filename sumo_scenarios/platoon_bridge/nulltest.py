@@ -89,22 +89,21 @@ def run(a, open_session) -> int:
     for seed in range(a.seed, a.seed + a.seeds):
         args, stat, trip = _outputs(a.out, f"alone-{seed}")
         print(f"null: SUMO alone, seed {seed} …", flush=True)
-        scenario.run(cfg, None, [], a.end, seed=seed, record=False, sumo_args=args,
-                     design=a.design)
+        scenario.run(cfg, None, [], a.end, seed=seed, record=False, sumo_args=args)
         alone.append({**read_statistics(stat), **read_tripinfo(trip)})
-    args, stat, trip = _outputs(a.out, f"bridge-{a.design}")
-    print(f"null: through the bridge ({a.design} design), seed {a.seed} …", flush=True)
+    args, stat, trip = _outputs(a.out, "bridge")
+    print(f"null: through the bridge, seed {a.seed} …", flush=True)
     with open_session(a, f"platoon_bridge null {cfg.name}", scenario.step_length(cfg),
                       drop_in=True) as sess:
         if sess.model.kind != "sumo-idm":
             print(f"null: warning: the server serves {sess.model.name} ({sess.model.kind}), "
                   "not sumo-idm: this is not a null test", flush=True)
         res = scenario.run(cfg, sess, ["*"], a.end, seed=a.seed, record=False,
-                           sumo_args=args, design=a.design, twin=a.twin, log=lambda m: None)
+                           sumo_args=args, twin=a.twin, log=lambda m: None)
     bridge = {**read_statistics(stat), **read_tripinfo(trip)}
     s = scenario.summary(res)
     rows = verdict(alone, bridge)
-    head = (f"Null test of {cfg.name} ({a.design} design): SUMO's own IDM alone ({a.seeds} seeds "
+    head = (f"Null test of {cfg.name}: SUMO's own IDM alone ({a.seeds} seeds "
             f"from {a.seed}) and served through the bridge (seed {a.seed}, model "
             f"{s['model']}); tolerance = max(SUMO's spread, {REL_TOL:.0%} of its mean). Wall "
             f"time through the bridge {res.wall_s:.1f} s.\n\n"
@@ -117,7 +116,7 @@ def run(a, open_session) -> int:
         for r in rows) + "\n"
     write_atomically(a.out / "null.md", lambda f: f.write(md))
     write_atomically(a.out / "null.json", lambda f: f.write(json.dumps(
-        {"config": str(cfg), "design": a.design, "seeds": a.seeds, "rows": rows,
+        {"config": str(cfg), "seeds": a.seeds, "rows": rows,
          "bridge_summary": s}, indent=2) + "\n"))
     print(md)
     print(f"  {scenario.shares_line(s)}")

@@ -98,10 +98,10 @@ def run_unit(a, name: str, driver: str, open_session) -> dict:
         with open_session(a, f"platoon_bridge suite {name}", scenario.step_length(cfg),
                           drop_in=True) as sess:
             res = scenario.run(cfg, sess, [], a.end, seed=a.seed,
-                               on_server_loss=a.on_server_loss, design=a.design, twin=a.twin)
+                               on_server_loss=a.on_server_loss, twin=a.twin)
     elif driver == "sumo":
         print(f"suite: {name}: SUMO's own model …", flush=True)
-        res = scenario.run(cfg, None, [], a.end, seed=a.seed, design=a.design)
+        res = scenario.run(cfg, None, [], a.end, seed=a.seed)
     else:
         raise UsageError(f"unknown suite driver {driver!r} (one of {', '.join(DRIVERS)})")
     return scenario.write_outputs(unit_dir(a.out, name, driver), res)

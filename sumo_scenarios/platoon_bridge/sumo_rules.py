@@ -1,6 +1,5 @@
-"""``scenario --design sumo`` (the default): any .sumocfg, the vehicles of chosen vTypes driven by
-the server, SUMO's rules kept by SUMO (issue 18's design, beside ``scenario.py``'s ``bridge``
-design).
+"""``scenario``: any .sumocfg, the vehicles of chosen vTypes driven by the server, SUMO's rules
+kept by SUMO (issue 18's design; what the runs share with their measures is ``scenario.py``).
 
 SUMO keeps every rule it has: driven vehicles keep their vType (``--twin``: commanded vehicles of
 a vType whose car-following model is not a safe-speed bound run on a Krauss twin, see

@@ -168,44 +168,6 @@ class Scenarios(unittest.TestCase):
         self.assertLess(abs(learned["free_flow_speed_mps"] - sumo["free_flow_speed_mps"]),
                         0.05 * sumo["free_flow_speed_mps"])
 
-    def test_left_leaders_read_from_the_lanes_are_sumos(self):
-        # The rule against overtaking on the right reads each lane's sorted vehicles once a step
-        # instead of calling getLeftLeaders per vehicle (4.8 µs a call): same answers.
-        import tempfile
-        from platoon_bridge import bench
-        from platoon_bridge import scenario as sc
-        from platoon_bridge.sim import Sumo
-        cfg = bench.build(Path(tempfile.mkdtemp(dir=tmpdir("left"))), 600, 50)
-        sumo = Sumo(["-c", str(cfg)])
-        try:
-            t = sumo.t
-            for _ in range(30):
-                t.simulationStep()
-            V = t.vehicle
-            rule = sc._NoOvertakingRight(V, t.vehicletype, t.lane, t.edge)
-            types = sc._Types(t.vehicletype)
-            type_of = {v: V.getTypeID(v) for v in V.getIDList()}
-            # The neighbours' positions read by the rule itself, and given as the step read
-            # them (a new `now` each, so that the lanes are read again).
-            every = {v: V.getLanePosition(v) for v in V.getIDList()}
-            for now, positions in ((1.0, {}), (2.0, every)):
-                compared = 0
-                for v in V.getIDList():
-                    lane = V.getLaneID(v)
-                    if not rule._has_left(lane):
-                        continue
-                    got = rule._left_leaders(v, lane, V.getLanePosition(v), 1e9,
-                                             types.get(type_of[v]), now, positions, types,
-                                             type_of)
-                    want = list(V.getLeftLeaders(v))
-                    self.assertEqual([n for n, _ in got], [n for n, _ in want], v)
-                    for (_, a), (_, b) in zip(got, want):
-                        self.assertAlmostEqual(a, b, places=9)
-                    compared += 1
-                self.assertGreater(compared, 400)
-        finally:
-            sumo.close()
-
     def test_bench_reports_every_part_of_the_step(self):
         # `bench` as users run it (small, to be quick): a row per size, with SUMO alone, the
         # co-simulated step and its parts, and the floor, all measured (times are never asserted).

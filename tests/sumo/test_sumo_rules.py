@@ -1,5 +1,4 @@
-"""The ``sumo`` design (``scenario --design sumo``, platoon_bridge/sumo_rules.py): SUMO keeps its
-rules, the model commands the speed behind a leader. Its null test — SUMO's own IDM served as the
+"""The bridge's design (``scenario``, platoon_bridge/sumo_rules.py): SUMO keeps its rules, the model commands the speed behind a leader. Its null test — SUMO's own IDM served as the
 model (``platoon serve --model sumo-idm``) through the bridge must give SUMO alone's traffic, judged
 by SUMO's own statistic-output and tripinfo-output — on generated networks with signals and with
 priority junctions; and the share accounting on scenarios with a known answer."""
@@ -54,7 +53,7 @@ class NullTest(unittest.TestCase):
     def null(self, cfg: Path, name: str) -> dict:
         out = tmpdir(f"null-{name}")
         p = run_bridge("null", "--config", str(cfg), "--server", self.srv.address,
-                       "--design", "sumo", "--out", str(out))
+                       "--out", str(out))
         print(f"\n{name}:\n{p.stdout.strip()}", file=sys.stderr)
         self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
         r = json.loads((out / "null.json").read_text())
@@ -123,22 +122,20 @@ class Shares(unittest.TestCase):
         return str(d / "run.sumocfg")
 
     def test_free_road_is_all_free_road(self):
-        for design in ("bridge", "sumo"):
-            s = self.scenario(self.lone_car(), "--design", design)
-            self.assertGreater(s["driven_vehicle_steps"], 100)
-            self.assertEqual(s["free_road_vehicle_steps"], s["driven_vehicle_steps"], design)
+        s = self.scenario(self.lone_car())
+        self.assertGreater(s["driven_vehicle_steps"], 100)
+        self.assertEqual(s["free_road_vehicle_steps"], s["driven_vehicle_steps"])
 
     def test_jam_on_the_ring_is_learned(self):
         # 22 cars on 230 m: every car has a leader at a jam's spacing, inside the shipped
-        # model's domain (congested I-80): the bridge design drives every step learned.
-        s = self.scenario("ring", "--end", "300", "--design", "bridge")
-        self.assertEqual(s["design"], "bridge")
-        self.assertEqual(s["learned_vehicle_steps"], s["driven_vehicle_steps"])
-        # In the sumo design the ring's junctions (one per edge) are SUMO's when near.
-        t = self.scenario("ring", "--end", "300", "--design", "sumo")
+        # model's domain (congested I-80): every step the model is asked is learned at full
+        # weight, and the rest is SUMO's approach to the ring's junctions (one per edge).
+        t = self.scenario("ring", "--end", "300")
         self.assertEqual(t["collisions"], 0)
         self.assertEqual(t["learned_vehicle_steps"] + t["approach_vehicle_steps"],
                          t["driven_vehicle_steps"])
+        self.assertEqual(t["out_of_domain_vehicle_steps"] + t["blended_vehicle_steps"]
+                         + t["free_road_vehicle_steps"], 0)
         self.assertGreater(t["learned_vehicle_steps"], 0.7 * t["driven_vehicle_steps"])
 
 

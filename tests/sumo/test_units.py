@@ -3,7 +3,6 @@ SUMO-only replay."""
 
 from __future__ import annotations
 
-import math
 import unittest
 
 from support import binary, data_dir, run_bridge, tmpdir
@@ -66,56 +65,6 @@ class Units(unittest.TestCase):
         self.assertEqual(got["windows"], want["windows"])
         self.assertAlmostEqual(got["mae_m"], want["mae_m"], delta=1e-3)
         self.assertAlmostEqual(got["mmaae_m"], want["mmaae_m"], delta=1e-3)
-
-    def test_conflict_point_of_two_paths(self):
-        from platoon_bridge.scenario import _crossing
-        # A straight path west→east and one south→north through (5, 0): they cross 5 m into the
-        # first and 3 m into the second.
-        self.assertEqual(_crossing([(0, 0), (10, 0)], [(5, -3), (5, 7)]), (5.0, 3.0))
-        # Along a bent path: the crossing is found on its second segment.
-        got = _crossing([(0, 0), (4, 0), (4, 10)], [(0, 6), (10, 6)])
-        self.assertAlmostEqual(got[0], 10.0)
-        self.assertAlmostEqual(got[1], 4.0)
-        # Two paths into one lane (a merge) and two out of one lane (a diverge) do not cross.
-        self.assertIsNone(_crossing([(0, 0), (10, 0)], [(5, -5), (10, 0)]))
-        self.assertIsNone(_crossing([(0, 0), (10, 0)], [(0, 0), (5, 5)]))
-        self.assertIsNone(_crossing([(0, 0), (10, 0)], [(0, 2), (10, 2)]))
-
-    def test_yellow_commitment_and_pass_point(self):
-        # One vehicle facing light J at link 3, read through a stand-in for traci.vehicle (a
-        # unit test of the stop-point rule alone; the scenario tests run it in SUMO).
-        from platoon_bridge.scenario import _stop_distance
-
-        class V:
-            tls = []
-
-            @staticmethod
-            def getNextTLS(_vid):
-                return V.tls
-
-        lim = (1.4, 2.0, 9.0, 2.0, 1.5, 4.7)   # accel, decel, emergency decel, minGap, tau, length
-        committed: set = set()
-
-        def at(dist, state, v, now):
-            V.tls = [("J", 3, dist, state)]
-            return _stop_distance(V, "car", v, lim, "e_0", 0.0, 1000.0, committed, 0.5,
-                                  True, now, lambda _tls: 210.0)
-
-        # Green: nothing to stop for, nothing to cross.
-        self.assertEqual(at(80.0, "G", 12.0, 200.0)[0::2], (math.inf, math.inf))
-        # Yellow far enough to stop at decel: a stop point, no commitment.
-        stop, _, pass_d, _ = at(60.0, "y", 12.0, 207.5)
-        self.assertEqual((stop, pass_d), (60.0, math.inf))
-        self.assertFalse(committed)
-        # Yellow too close to stop at decel (v²/2b = 36 m > 32 − 2): committed, no stop point,
-        # the line to cross 32 m ahead with 2.5 s left before the switch to red at 210 s.
-        stop, _, pass_d, pass_t = at(32.0, "y", 12.0, 207.5)
-        self.assertEqual((stop, pass_d, pass_t), (math.inf, 32.0, 2.5))
-        self.assertIn(("car", "J", 3), committed)
-        # Red while it can still stop at its emergency decel: the commitment ends, it stops.
-        stop, _, pass_d, _ = at(30.0, "r", 12.0, 210.0)
-        self.assertEqual((stop, pass_d), (30.0, math.inf))
-        self.assertFalse(committed)
 
     def test_regress_compare(self):
         base = {"model": "m", "windows": 2,
