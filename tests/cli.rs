@@ -737,8 +737,9 @@ fn calibrate_writes_a_model_that_eval_uses() {
 }
 
 /// `platoon safety-audit` on a real file: the counts partition the judged steps, the table's
-/// `all` row is the sum of the sources, a file audited alone gives its source's row of the whole
-/// folder, and a stricter frame (a larger minGap) changes more of the same recorded steps.
+/// `all` row is the sum of the rows (one per source and follower driver), and so is the sum of
+/// the per-driver totals, a file audited alone gives its source's row of the whole folder, and
+/// a stricter frame (a larger minGap) changes more of the same recorded steps.
 #[test]
 fn safety_audit_counts_recorded_steps_the_frame_would_change() {
     let dir = tempfile::tempdir().unwrap();
@@ -771,10 +772,22 @@ fn safety_audit_counts_recorded_steps_the_frame_would_change() {
         sum += steps;
     }
     assert_eq!(whole["all"]["steps"].as_u64().unwrap(), sum);
+    let by_driver: u64 = whole["by_driver"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|c| c["steps"].as_u64().unwrap())
+        .sum();
+    assert_eq!(by_driver, sum, "the driver totals partition the steps");
+    // OpenACC has both kinds of follower; every NGSIM driver is human.
+    let steps_of = |row: &str| whole["by_source"][row]["steps"].as_u64().unwrap_or(0);
+    assert!(steps_of("openacc_astazero (ACC)") > 1000);
+    assert!(steps_of("openacc_astazero (human)") > 1000);
+    assert_eq!(steps_of("ngsim_i80_emd_durraniu (ACC)"), 0);
     let f = file.to_str().unwrap();
     let one = audit(&["--file", f], "one.json");
     assert_eq!(
-        one["all"], whole["by_source"]["ngsim_i80_emd_durraniu"],
+        one["all"], whole["by_source"]["ngsim_i80_emd_durraniu (human)"],
         "the file alone is its source's row"
     );
     let (c_default, steps) = changed(&one);

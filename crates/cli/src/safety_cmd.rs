@@ -95,16 +95,28 @@ struct Report {
     dt_s: f64,
     limits: VehicleLimits,
     leader_decel_mps2: f64,
+    /// Rows by source and follower driver, "SOURCE (human)", "SOURCE (ACC)".
     by_source: BTreeMap<String, Count>,
+    /// Totals by follower driver: "all human", "all ACC".
+    by_driver: BTreeMap<String, Count>,
     all: Count,
 }
 
-/// Audits one span into `count`.
+/// A table row's name: the source and who drove the follower (`human`, `ACC`).
+fn row(span: &platoon_data::Span, follower: usize) -> String {
+    let driver = span
+        .vehicles
+        .get(follower)
+        .map_or("?", |v| v.driver.as_str());
+    format!("{} ({driver})", span.source)
+}
+
+/// Audits one span into `rows` (one per source and follower driver, [`row`]).
 fn audit_span(
     span: &platoon_data::Span,
     a: &SafetyAuditArgs,
     limits: &VehicleLimits,
-    count: &mut Count,
+    rows: &mut BTreeMap<String, Count>,
 ) {
     let opts = PrepareOptions {
         dt: Seconds(a.dt),
@@ -112,11 +124,12 @@ fn audit_span(
     };
     let Ok(r) = resample(span, &opts) else {
         // Too short or uneven: it cannot be stepped (counted, and said in the table).
-        count.unusable_spans += 1;
+        rows.entry(row(span, 1)).or_default().unusable_spans += 1;
         return;
     };
     let dt = a.dt;
     for f in 1..r.x.len() {
+        let count = rows.entry(row(span, f)).or_default();
         let leader_length = span.vehicles[f - 1]
             .length
             .unwrap_or(Metres(a.default_length));
@@ -202,25 +215,25 @@ pub fn run(a: &SafetyAuditArgs) -> Result<()> {
     };
     ensure!(!files.is_empty(), "no tidy platoon files to audit");
     let bar = crate::progress::files(files.len() as u64);
-    let mut by_source: BTreeMap<String, Count> = BTreeMap::new();
+    let mut by_source: BTreeMap<String, Count> = BTreeMap::new(); // by source and driver
     for path in &files {
         bar.set_message(path.display().to_string());
         let spans =
             tidy::read_spans(path).with_context(|| format!("reading {}", path.display()))?;
         for span in &spans {
-            audit_span(
-                span,
-                a,
-                &limits,
-                by_source.entry(span.source.clone()).or_default(),
-            );
+            audit_span(span, a, &limits, &mut by_source);
         }
         bar.inc(1);
     }
     bar.finish_and_clear();
     let mut all = Count::default();
-    for c in by_source.values() {
+    let mut by_driver: BTreeMap<String, Count> = BTreeMap::new();
+    for (name, c) in &by_source {
         all.add(c);
+        let driver = name
+            .rsplit_once(" (")
+            .map_or("?", |(_, d)| d.trim_end_matches(')'));
+        by_driver.entry(format!("all {driver}")).or_default().add(c);
     }
     let causes = &Change::ALL[1..];
     println!(
@@ -234,13 +247,17 @@ pub fn run(a: &SafetyAuditArgs) -> Result<()> {
         a.min_gap,
         a.leader_decel
     );
-    print!("| source | steps | changed % |");
+    print!("| source (follower's driver) | steps | changed % |");
     for c in causes {
         print!(" {} % |", c.name());
     }
     println!(" mean change m/s² | implausible steps (left out) | spans not steppable |");
     println!("|---|---|---|{}---|---|---|", "---|".repeat(causes.len()));
-    for (name, c) in by_source.iter().chain([(&"all".to_string(), &all)]) {
+    for (name, c) in by_source
+        .iter()
+        .chain(&by_driver)
+        .chain([(&"all".to_string(), &all)])
+    {
         print!("| {name} | {} | {} |", c.steps, pct(c.changed(), c.steps));
         for cause in causes {
             let n = c.by_change.get(cause.name()).copied().unwrap_or(0);
@@ -259,6 +276,7 @@ pub fn run(a: &SafetyAuditArgs) -> Result<()> {
             limits,
             leader_decel_mps2: a.leader_decel,
             by_source,
+            by_driver,
             all,
         };
         write_atomically(path, |w| {

@@ -22,14 +22,17 @@
 //!    the driver does by choice); the next speed ≤ the allowed speed (vType maxSpeed, lane speed
 //!    limit × speedFactor), reached at no more than decel.
 //! 4. **Safe speed** ([`safe_speed`]): the next speed is capped so that the vehicle can still stop
-//!    behind its obstacle — the leader, braking at its own decel, or a standing stop point (a red
-//!    light's stop line, the end of a lane it may not leave) — keeping `min_gap`; Krauss' and
-//!    Gipps' condition, written for Euler steps of dt — and so that no step ends with the gap
-//!    below `min_gap` on the way either ([`next_step_speed`]). Above the speed from which it
-//!    could stop braking at its comfortable decel, the vehicle slows at decel; it brakes harder
-//!    (up to the emergency deceleration, what SUMO does) only where braking at decel would leave
-//!    it unable to stop braking at the mean of decel and emergency decel (half the emergency
-//!    capacity kept in reserve).
+//!    behind its obstacle — the leader, or a standing stop point (a red light's stop line, the
+//!    end of a lane it may not leave) — keeping `min_gap`, braking at the mean of decel and
+//!    emergency decel ([`reserve_decel`]: half the emergency capacity kept in reserve) behind a
+//!    leader assumed to brake as hard ([`planned_obstacle`], which says why not softer); Krauss'
+//!    and Gipps' condition, written for Euler steps of dt — and so that no step ends with the
+//!    gap below `min_gap` on the way either ([`next_step_speed`]). The cap binds only where the
+//!    command breaks the condition, and then brakes as hard as it needs, up to the emergency
+//!    deceleration (what SUMO does). Measured on recorded drivers (`platoon safety-audit`): it
+//!    changes 6.8 % of their steps at dt 0.5 s (the earlier cap, which slowed at decel towards
+//!    the speed from which the vehicle could stop at its comfortable decel: 8.4 %), 0.4 % at dt
+//!    0.1 s — the rest is the one step the vehicle cannot react within.
 //! 5. **Yellow commitment** ([`Situation::pass_by`]): a vehicle that could not stop for a yellow
 //!    light at its decel is committed to cross (SUMO's rule); it then accelerates at least
 //!    enough to cross the line before red ([`clearing_accel`]), within accel, below the allowed
@@ -610,24 +613,16 @@ pub fn decide_in(
             decel: 0.0,
         }),
     ];
-    // Braking beyond decel keeps half of the emergency capacity in reserve.
-    let reserve_decel = 0.5 * (decel + lim.emergency_decel.get().max(decel));
+    // The stopping condition with the braking the frame plans with, b ([`reserve_decel`]), for
+    // both: after this step the vehicle can stop braking at b behind the leader braking at b or
+    // at its own decel, whichever is harder ([`planned_obstacle`]); and no step ends below
+    // minGap ([`next_step_speed`]).
+    let b = reserve_decel(lim);
     for o in obstacles.iter().flatten() {
-        // Towards the comfortable safe speed at no more than decel; beyond decel only as far as
-        // needed to stay safe braking at `reserve_decel` (a cut-in close ahead; not a car
-        // inserted at 29 m/s 80 m behind a 25 m/s truck, which the comfortable safe speed alone
-        // made brake at 9 m/s²). Measured on the shipped on-ramp, lane drops and speed zone
-        // over 3 seeds each: 0 brakings beyond decel (SUMO's own cars: 0–760 per run), no more
-        // teleports than SUMO's, mean speed 0.87–1.02 of SUMO's.
-        // (And no step that ends inside min_gap, reached at no more than decel either.)
-        let v_comfortable = safe_speed(o, decel, lim.min_gap.get(), dt)
-            .min(next_step_speed(o, lim.min_gap.get(), dt).max(0.0));
-        // Braking harder stops at least as soon (the larger discretisation margin of the harder
-        // braking must not make it the stricter one near standstill).
-        let v_hard = safe_speed(o, reserve_decel, lim.min_gap.get(), dt).max(v_comfortable);
-        a = a
-            .min(((v_comfortable - v) / dt).max(-decel))
-            .min((v_hard - v) / dt);
+        let o = planned_obstacle(o, b);
+        let v_safe = safe_speed(&o, b, lim.min_gap.get(), dt)
+            .min(next_step_speed(&o, lim.min_gap.get(), dt).max(0.0));
+        a = a.min((v_safe - v) / dt);
     }
     a = a.max(-lim.emergency_decel.get()).max(-v / dt);
     Decision {
@@ -635,6 +630,31 @@ pub fn decide_in(
         model_weight: weight,
         limited: a != chosen,
         emergency: a < -decel - 1e-9,
+    }
+}
+
+/// The most severe braking the full frame plans with (Gipps's b): the mean of decel and
+/// emergency decel, so that half of the emergency capacity stays in reserve.
+pub fn reserve_decel(lim: &VehicleLimits) -> f64 {
+    let decel = lim.decel.get();
+    0.5 * (decel + lim.emergency_decel.get().max(decel))
+}
+
+/// The obstacle as the full frame plans with it: braking at `b` (the vehicle's own
+/// [`reserve_decel`]) or at its own decel, whichever is harder.
+///
+/// Why not Gipps's b̂ < b (the leader assumed to brake at its comfortable decel, softer than
+/// the follower's b), which real drivers come closer to (`platoon safety-audit`: 4.6 % of
+/// recorded human steps changed against 7.0 % with this condition, SUMO's default car, dt
+/// 0.5 s)? The frame must hold whatever the model asks, and in a platoon each leader is itself
+/// a follower that brakes at up to b: ten followers asking for full acceleration behind a leader
+/// braking at its decel collided (the fifth 0.50 m into its leader, dt 0.1 s;
+/// `platoon_of_greedy_models_stays_collision_free`). With the same b for both the stopping
+/// condition bounds the whole braking, not only its end, and the gap never falls below minGap.
+pub fn planned_obstacle(o: &Obstacle, b: f64) -> Obstacle {
+    Obstacle {
+        decel: o.decel.max(b),
+        ..*o
     }
 }
 
@@ -648,8 +668,8 @@ pub enum Change {
     /// The allowed speed (the road's limit × speed factor, the vType's maxSpeed).
     AllowedSpeed,
     /// The stopping condition ([`safe_speed`]): after this step the vehicle could no longer stop
-    /// behind the leader braking at its decel (Krauss's safe speed, Gipps's braking condition),
-    /// keeping minGap.
+    /// braking at [`reserve_decel`] behind the leader braking as hard ([`planned_obstacle`]),
+    /// keeping minGap (Krauss's safe speed, Gipps's braking condition).
     StoppingDistance,
     /// The bumper gap at the end of the step ([`next_step_speed`]) would be below minGap.
     EndOfStepGap,
@@ -699,11 +719,13 @@ pub fn audit(command: f64, situation: &Situation, dt: Seconds) -> (Decision, Cha
         };
         return (d, change);
     }
-    // An obstacle bound it: the stricter of the two conditions at the comfortable decel.
+    // An obstacle bound it: the stricter of the two conditions.
     let change = situation
         .obstacle()
         .map(|o| {
-            let stop = safe_speed(&o, lim.decel.get(), lim.min_gap.get(), dt);
+            let b = reserve_decel(lim);
+            let o = planned_obstacle(&o, b);
+            let stop = safe_speed(&o, b, lim.min_gap.get(), dt);
             let gap = next_step_speed(&o, lim.min_gap.get(), dt);
             if stop <= gap {
                 Change::StoppingDistance
@@ -826,9 +848,12 @@ mod tests {
             );
         }
         assert!(v < 1e-6);
+        // A model that never brakes is stopped late, at the braking the frame plans with
+        // (Gipps's b: the mean of decel 2 and emergency decel 9), not beyond it.
+        let b = reserve_decel(&VehicleLimits::PAPER_CAR);
         assert!(
-            hardest >= -2.0 - 1e-9,
-            "started far enough away to stop at decel: {hardest}"
+            hardest >= -b - 1e-9 && hardest < -2.0,
+            "stopped at the reserve decel: {hardest}"
         );
     }
 
@@ -861,10 +886,12 @@ mod tests {
                 limits,
             };
             // The model asks to keep its speed; the leader brakes at 2.25 m/s², below its decel.
+            // From this tight start (0.17 m above min_gap, closing at 0.6 m/s) the end-of-step
+            // gap needs more than the reserve decel once, never more than the emergency decel.
             let dec = decide(0.0, &s, None, Seconds(dt));
             assert!(
-                dec.accel.get() >= -4.0 - 1e-9,
-                "no harder than decel: {}",
+                dec.accel.get() >= -7.0 - 1e-9,
+                "no harder than the emergency decel: {}",
                 dec.accel.get()
             );
             v = (v + dec.accel.get() * dt).max(0.0);
@@ -886,9 +913,8 @@ mod tests {
     /// A cut-in at a short gap: braking beyond decel, bounded by the emergency decel, flagged.
     #[test]
     fn cut_in_brakes_hard_but_within_emergency_decel() {
-        // A car cuts in 2.5 m ahead, 10 m/s slower: braking at decel would leave no way to stop
-        // behind it at (decel + emergency decel) / 2, so it brakes harder — as much as that
-        // needs, here more than the emergency decel gives.
+        // A car cuts in 2.5 m ahead, 10 m/s slower: stopping behind it at (decel + emergency
+        // decel) / 2 needs more than the emergency decel gives: it brakes at the emergency decel.
         let s = situation(20.0, 10.0, 4.7 + 2.5, true);
         let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
         assert!(dec.emergency && dec.limited);
@@ -899,19 +925,35 @@ mod tests {
         };
         assert!((safe_speed(&o, 5.5, 2.0, 0.5) - 20.0) / 0.5 < -9.0);
         assert_eq!(dec.accel.get(), -9.0);
-        // 6 m ahead and 5 m/s slower it is not critical: decel, no harder.
-        let s = situation(20.0, 15.0, 4.7 + 6.0, true);
-        let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
-        assert_eq!(dec.accel.get(), -2.0);
-        assert!(!dec.emergency);
+        // 20 m ahead and 5 m/s slower: stopping behind it (both braking at 5.5) needs the next
+        // speed 18.2 m/s — harder than decel (2) for one step, within the emergency decel.
+        let s = situation(20.0, 15.0, 4.7 + 20.0, true);
+        let dec = decide(0.0, &s, None, Seconds(0.5));
+        let o = planned_obstacle(
+            &Obstacle {
+                gap: 20.0,
+                speed: 15.0,
+                decel: 2.0,
+            },
+            5.5,
+        );
+        let want = (safe_speed(&o, 5.5, 2.0, 0.5) - 20.0) / 0.5;
+        assert!(want < -2.0 && want > -9.0, "{want}");
+        assert!((dec.accel.get() - want).abs() < 1e-12, "{dec:?}");
+        assert!(dec.emergency && dec.limited);
+        // 30 m ahead it can stop: the command stands.
+        let s = situation(20.0, 15.0, 4.7 + 30.0, true);
+        let dec = decide(0.0, &s, None, Seconds(0.5));
+        assert_eq!(dec.accel.get(), 0.0);
+        assert!(!dec.emergency && !dec.limited);
     }
 
-    /// A slower leader too close for braking at decel, but far enough for (decel + emergency
-    /// decel) / 2 (a car inserted at 29 m/s 80 m behind a truck at 25 m/s that may brake at
-    /// 4 m/s²): it slows at decel, no harder (SUMO's own cars did not brake beyond decel there;
-    /// with the comfortable safe speed binding at any deceleration it braked at 9 m/s²).
+    /// A slower leader too close to stop behind braking at decel, but far enough braking at
+    /// (decel + emergency decel) / 2 (a car inserted at 29 m/s 80 m behind a truck at 25 m/s
+    /// that may brake at 4 m/s²): the stopping condition holds, the command stands (the earlier
+    /// frame slowed it at decel).
     #[test]
-    fn close_but_not_critical_leader_is_approached_at_decel() {
+    fn close_but_not_critical_leader_is_left_alone() {
         let mut s = situation(29.1, 24.95, 80.66 + 2.0 + 4.7, true);
         s.leader_decel = MetresPerSecondSquared(4.0);
         let o = Obstacle {
@@ -920,9 +962,69 @@ mod tests {
             decel: 4.0,
         };
         assert!(safe_speed(&o, 2.0, 2.0, 0.5) < 29.1 - 2.0 * 0.5);
-        let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
-        assert!((dec.accel.get() + 2.0).abs() < 1e-12, "{}", dec.accel.get());
-        assert!(!dec.emergency && dec.limited);
+        let b = reserve_decel(&s.limits);
+        assert!(safe_speed(&planned_obstacle(&o, b), b, 2.0, 0.5) > 29.1);
+        // The command at full weight (no domain: the command is the one judged).
+        let dec = decide(0.0, &s, None, Seconds(0.5));
+        assert_eq!(dec.accel.get(), 0.0);
+        assert!(!dec.emergency && !dec.limited);
+    }
+
+    /// The frame alone keeps a platoon collision-free whatever the model asks: ten followers
+    /// whose model always asks for full acceleration, on SUMO's default car (decel 4.5,
+    /// emergencyDecel 9, minGap 2.5), behind a leader at 30 m/s that brakes to a stop at its
+    /// decel and, in a second run, at its emergency decel (harder than the 4.5 the followers
+    /// assume of it), at steps of 0.1, 0.5 and 1.0 s: no step ends with a bumper gap below
+    /// minGap, and nobody brakes beyond emergencyDecel (the chain's followers brake harder than
+    /// their leaders are assumed to: each leader is a follower braking up to the reserve).
+    #[test]
+    fn platoon_of_greedy_models_stays_collision_free() {
+        let mut lim = crate::sumo_idm::SUMO_DEFAULT_CAR;
+        lim.allowed_speed = MetresPerSecond(33.0);
+        for dt in [0.1, 0.5, 1.0] {
+            for leader_brake in [lim.decel.get(), lim.emergency_decel.get()] {
+                let n = 11;
+                // Start at 30 m/s, 1 s apart (a short headway), and let the followers close in.
+                let mut v = vec![30.0; n];
+                let mut x: Vec<f64> = (0..n).map(|i| -(i as f64) * (30.0 + 7.2)).collect();
+                let mut hardest: f64 = 0.0;
+                for k in 0..((60.0 / dt) as usize) {
+                    let t = k as f64 * dt;
+                    let mut a = vec![0.0; n];
+                    a[0] = if t < 20.0 { 0.0 } else { -leader_brake };
+                    for i in 1..n {
+                        let s = Situation {
+                            input: FollowerInput {
+                                speed: MetresPerSecond(v[i]),
+                                leader_speed: MetresPerSecond(v[i - 1]),
+                                spacing: Metres(x[i - 1] - x[i]),
+                                leader_length: Metres(4.7),
+                            },
+                            has_leader: true,
+                            leader_decel: lim.decel,
+                            stop_distance: None,
+                            pass_by: None,
+                            limits: lim,
+                        };
+                        a[i] = decide(lim.accel.get(), &s, None, Seconds(dt)).accel.get();
+                        hardest = hardest.min(a[i]);
+                    }
+                    for i in 0..n {
+                        v[i] = (v[i] + a[i] * dt).max(0.0);
+                        x[i] += v[i] * dt;
+                    }
+                    for i in 1..n {
+                        let gap = x[i - 1] - 4.7 - x[i];
+                        assert!(
+                            gap >= 2.5 - 1e-6,
+                            "dt {dt}, leader braking {leader_brake}: follower {i} at {gap} m, t {t}"
+                        );
+                    }
+                }
+                assert!(v.iter().all(|&s| s < 1e-9), "all stopped");
+                assert!(hardest >= -9.0 - 1e-9, "{hardest}");
+            }
+        }
     }
 
     #[test]
@@ -1022,8 +1124,8 @@ mod tests {
         assert!((x - 10.01).abs() < 1e-12, "{x}");
         assert!(clearing_accel(1.0, 10.0, 1, 0.5) < 0.0);
         assert_eq!(clearing_accel(1.0, 10.0, 0, 0.5), f64::INFINITY);
-        // A leader 3 m ahead at the same speed: the safe speed wins over the floor.
-        let mut s = situation(11.7, 11.7, 3.0 + 4.7, true);
+        // A leader 1 m ahead (inside min_gap) at the same speed: the gap wins over the floor.
+        let mut s = situation(11.7, 11.7, 1.0 + 4.7, true);
         s.pass_by = Some(pass);
         let dec = decide(0.0, &s, Some(&domain()), Seconds(0.5));
         assert!(dec.accel.get() < 0.0, "{dec:?}");
