@@ -59,6 +59,16 @@ pub enum EvalSelector {
         /// NGSIM lane (1 = leftmost).
         lane: u32,
     },
+    /// The spans of sources whose name starts with `source` whose leader's id starts with one
+    /// of `runs` (an OpenACC run: `040719_platoon10_`), whole runs held out.
+    SourceRuns {
+        /// Source-name prefix.
+        source: &'static str,
+        /// Vehicle-id prefixes, one per run.
+        runs: &'static [&'static str],
+    },
+    /// The spans any of these pick.
+    AnyOf(&'static [EvalSelector]),
     /// Every span.
     All,
 }
@@ -78,6 +88,14 @@ impl EvalSelector {
             EvalSelector::SourceLane { source, lane } => {
                 span.source.starts_with(source) && span.lane == Some(lane)
             }
+            EvalSelector::SourceRuns { source, runs } => {
+                span.source.starts_with(source)
+                    && span
+                        .vehicles
+                        .first()
+                        .is_some_and(|v| runs.iter().any(|r| v.id.starts_with(r)))
+            }
+            EvalSelector::AnyOf(any) => any.iter().any(|e| e.picks(span)),
             EvalSelector::All => true,
         }
     }
@@ -113,6 +131,21 @@ pub const SPLITS: &[SplitSpec] = &[
             source: "ngsim_i80",
             lane: 2,
         },
+    },
+    SplitSpec {
+        name: "drop-in",
+        description: "evaluation = NGSIM I-80 16:00 lane 2 (the windows of i80-lane2) and two whole OpenACC AstaZero runs, one human-driven (040719 platoon 10) and one on ACC (050719 platoon 2); training = every other span of every source: the drop-in model's split",
+        files: &[],
+        eval: EvalSelector::AnyOf(&[
+            EvalSelector::SourceLane {
+                source: "ngsim_i80",
+                lane: 2,
+            },
+            EvalSelector::SourceRuns {
+                source: "openacc_astazero",
+                runs: &["040719_platoon10_", "050719_platoon2_"],
+            },
+        ]),
     },
     SplitSpec {
         name: "holdout-i80",

@@ -618,3 +618,64 @@ fn tidy_empty_file_is_empty() {
     assert!(matches!(err, DataError::Empty { .. }), "{err:?}");
     assert!(err.to_string().contains("tidy_empty.csv"));
 }
+
+/// The drop-in model's split: evaluated are the very windows of i80-lane2 and the windows of
+/// the two held-out AstaZero runs (one human, one ACC), and no training window shares a
+/// vehicle with an evaluated one; every source trains.
+#[test]
+fn drop_in_split_holds_out_i80_lane2_and_two_astazero_runs() {
+    use platoon_data::split::{SplitOptions, load_split};
+    let opts = SplitOptions::default();
+    let dir = common::data_dir();
+    let drop_in = load_split(&dir, "drop-in", &opts).unwrap();
+    let lane2 = load_split(&dir, "i80-lane2", &opts).unwrap();
+    let ids = |ws: &[platoon_core::PlatoonWindow]| -> HashSet<String> {
+        ws.iter().map(|w| w.id.to_string()).collect()
+    };
+    let i80_eval: HashSet<String> = drop_in
+        .eval
+        .iter()
+        .filter(|w| w.id.source.starts_with("ngsim_i80"))
+        .map(|w| w.id.to_string())
+        .collect();
+    assert_eq!(i80_eval, ids(&lane2.eval), "the i80-lane2 windows");
+    let runs: HashSet<&str> = drop_in
+        .eval
+        .iter()
+        .filter(|w| w.id.source == "openacc_astazero")
+        .map(|w| {
+            let leader = w.vehicle_ids[0].as_str();
+            if leader.starts_with("040719_platoon10_") {
+                "human run"
+            } else if leader.starts_with("050719_platoon2_") {
+                "ACC run"
+            } else {
+                panic!("{leader}: not a held-out run")
+            }
+        })
+        .collect();
+    assert_eq!(runs.len(), 2, "{runs:?}");
+    let evaluated: HashSet<(&str, &str)> = drop_in
+        .eval
+        .iter()
+        .flat_map(|w| {
+            w.vehicle_ids
+                .iter()
+                .map(|v| (w.id.source.as_str(), v.as_str()))
+        })
+        .collect();
+    for w in &drop_in.train {
+        for v in &w.vehicle_ids {
+            assert!(
+                !evaluated.contains(&(w.id.source.as_str(), v.as_str())),
+                "{} {v}",
+                w.id
+            );
+        }
+    }
+    let trained: HashSet<&str> = drop_in.train.iter().map(|w| w.id.source.as_str()).collect();
+    assert!(
+        trained.contains("openacc_astazero") && trained.iter().any(|s| s.starts_with("ngsim_i80"))
+    );
+    assert!(!drop_in.validation.is_empty());
+}
