@@ -19,8 +19,10 @@
 #       unit's summary.json must be there).
 #   bash scripts/sweep_generated.sh OUT --list     runs nothing: the units with their indices and
 #       their number (a Job's completions for one unit per index).
-# PLATOON_SERVER=HOST:PORT: the learned runs use that server instead of a local `--spawn-server
-# int-lstm`, with or without the options above (its token, if any: $PLATOON_TOKEN, read by the bridge).
+# PLATOON_SWEEP_MODEL=MODEL: the model of the learned runs' local server (default int-lstm; e.g.
+# drop-in-lstm or a checkpoint folder). PLATOON_SERVER=HOST:PORT: the learned runs use that server
+# instead of a local `--spawn-server`, with or without the options above (its token, if any:
+# $PLATOON_TOKEN, read by the bridge).
 #
 # Needs Debian's sumo and sumo-tools (scripts/install_deps.sh) and a built `platoon` binary
 # ($PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target {release,debug}/platoon).
@@ -160,7 +162,7 @@ X
 config "$d" r.rou.xml 0.3 600
 fi
 
-learned=(--spawn-server int-lstm)
+learned=(--spawn-server "${PLATOON_SWEEP_MODEL:-int-lstm}")   # the model of the learned runs
 if [ -n "${PLATOON_SERVER:-}" ]; then
     learned=(--server "$PLATOON_SERVER")    # the bridge reads $PLATOON_TOKEN itself
 fi

@@ -311,6 +311,8 @@ fn train_then_eval_a_checkpoint() {
         "16",
         "--seed",
         "3",
+        "--name",
+        "my-lstm",
         "--out",
         model.to_str().unwrap(),
     ]);
@@ -333,6 +335,36 @@ fn train_then_eval_a_checkpoint() {
         serde_json::from_slice(&std::fs::read(model.join("model.json")).unwrap()).unwrap();
     assert_eq!(meta["training"]["config"]["seed"], 3);
     assert_eq!(meta["training"]["split"], "i80-lane2");
+    assert_eq!(meta["name"], "my-lstm", "--name names the card");
+    let files = |meta: &serde_json::Value| -> Vec<String> {
+        meta["training"]["data_files"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f["file"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(files(&meta).iter().all(|f| f.starts_with("ngsim_i80")));
+    // A split over every source records every file it read.
+    let every = tmp.path().join("every");
+    ok(&[
+        "train",
+        "--split",
+        "drop-in",
+        "--epochs",
+        "1",
+        "--max-windows",
+        "8",
+        "--out",
+        every.to_str().unwrap(),
+    ]);
+    let meta_every: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(every.join("model.json")).unwrap()).unwrap();
+    let f = files(&meta_every);
+    assert!(
+        f.iter().any(|f| f.starts_with("openacc_astazero")) && f.len() > files(&meta).len(),
+        "{f:?}"
+    );
 
     let out = tmp.path().join("eval");
     ok(&[
@@ -344,7 +376,7 @@ fn train_then_eval_a_checkpoint() {
     ]);
     let m: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
-    assert_eq!(m["model"], "int-lstm");
+    assert_eq!(m["model"], "my-lstm");
     assert!(m["mae_m"].as_f64().unwrap().is_finite());
 
     // Another dt than the model was trained at: refused, with both dts named.

@@ -19,7 +19,8 @@ def _server_args(p: argparse.ArgumentParser) -> None:
                    help="address of a running `platoon serve` (default %(default)s)")
     g.add_argument("--spawn-server", metavar="MODEL",
                    help="start a local `platoon serve --model MODEL` on a free loopback port "
-                        "for this run (idm, int-lstm or a checkpoint folder); the binary is "
+                        "for this run (int-lstm, drop-in-lstm, idm, sumo-idm or a checkpoint "
+                        "folder); the binary is "
                         "$PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target "
                         "{release,debug}/platoon")
     # From the environment by default: a token on the command line shows in process listings.

@@ -47,6 +47,10 @@ pub struct TrainArgs {
     /// Use only the first N fit windows and N/4 validation windows (smoke tests).
     #[arg(long)]
     pub max_windows: Option<usize>,
+    /// The model's name in its card (`model.json`, what servers and tables call it); default:
+    /// the variant's name.
+    #[arg(long)]
+    pub name: Option<String>,
     /// Checkpoint folder to write (weights.safetensors, model.json, training_log.csv,
     /// training_curve.svg).
     #[arg(long)]
@@ -55,6 +59,12 @@ pub struct TrainArgs {
 
 /// Runs `platoon train`.
 pub fn run(a: &TrainArgs) -> Result<()> {
+    if let Some(name) = &a.name {
+        ensure!(
+            !name.trim().is_empty() && !name.contains('+'),
+            "--name {name:?}: must be a non-empty name without `+` (which joins ensembles)"
+        );
+    }
     let opts = a.training.prep.split_options()?;
     let sp = a.training.data.load_split(&a.training.split, &opts)?;
     let (mut fit, mut val) = (sp.fit.clone(), sp.validation.clone());
@@ -102,18 +112,15 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     pb.finish_and_clear();
 
     let best = &trained.log[trained.best_epoch - 1];
-    let data_files: Vec<DataFileRecord> = split::tidy_files(&a.training.data.data_dir)?
-        .iter()
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("ngsim_i80"))
-        })
-        .map(|p| DataFileRecord {
-            file: p.file_name().and_then(|n| n.to_str()).map(str::to_string),
-            bytes: std::fs::metadata(p).map(|m| m.len()).ok(),
-        })
-        .collect();
+    // The files the split read (every source for a split that names none), for the card.
+    let data_files: Vec<DataFileRecord> =
+        split::split_files(&a.training.data.data_dir, &a.training.split)?
+            .iter()
+            .map(|p| DataFileRecord {
+                file: p.file_name().and_then(|n| n.to_str()).map(str::to_string),
+                bytes: std::fs::metadata(p).map(|m| m.len()).ok(),
+            })
+            .collect();
     let record = TrainingRecord {
         config: cfg.clone(),
         split: a.training.split.clone(),
@@ -138,7 +145,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     };
     let training = serde_json::to_value(&record).context("recording the training run")?;
     let mut ck = Checkpoint::new(
-        cfg.variant.name(),
+        a.name.as_deref().unwrap_or(cfg.variant.name()),
         platoon_core::Seconds(a.training.prep.dt),
         trained.norm,
         trained.weights.clone(),

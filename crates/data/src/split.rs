@@ -311,16 +311,23 @@ pub fn tidy_files(data_dir: &Path) -> Result<Vec<PathBuf>, DataError> {
     Ok(files)
 }
 
-/// Loads the split `name` from `data_dir`.
-pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Split, SplitError> {
+/// The tidy files of `data_dir` that split `name` reads (its `files` prefixes; every file when
+/// it names none).
+pub fn split_files(data_dir: &Path, name: &str) -> Result<Vec<PathBuf>, SplitError> {
     let spec = spec(name)?;
-    let files: Vec<PathBuf> = tidy_files(data_dir)?
+    Ok(tidy_files(data_dir)?
         .into_iter()
         .filter(|p| {
             let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
             spec.files.is_empty() || spec.files.iter().any(|pre| n.starts_with(pre))
         })
-        .collect();
+        .collect())
+}
+
+/// Loads the split `name` from `data_dir`.
+pub fn load_split(data_dir: &Path, name: &str, opts: &SplitOptions) -> Result<Split, SplitError> {
+    let spec = spec(name)?;
+    let files = split_files(data_dir, name)?;
     if files.is_empty() {
         return Err(SplitError::NoData {
             dir: data_dir.join("platoons"),
