@@ -43,7 +43,11 @@ services:
     depends_on:
       server:
         condition: service_healthy
-    command: ["scenario", "--server", "server:50051", "--config", "ring", "--out", "/out/ring"]
+    # The bridge waits up to 60 s for the server itself: podman-compose 1.6.0 on podman 4.3
+    # ignores `service_healthy` (it starts both at once), and the bridge's default 5 s was not
+    # always enough there (seen once in docker/check.sh).
+    command: ["scenario", "--server", "server:50051", "--connect-timeout", "60", "--config", "ring",
+              "--out", "/out/ring"]
     networks: [sim]
     volumes:
       - platoon-out:/out
