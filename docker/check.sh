@@ -62,7 +62,10 @@ trap cleanup EXIT
 
 # --- 0. what this needs ---------------------------------------------------------------------------
 step "installing podman, debootstrap, SUMO and the bridge's packages (only what is missing)"
-pkgs=(podman buildah debootstrap runc python3-venv python3-yaml)
+# netavark + aardvark-dns: container names resolve on the compose demo's internal network (with
+# Debian's default CNI backend podman disables DNS on internal networks, "dns_enabled": false,
+# and the sumo service could not resolve `server`).
+pkgs=(podman buildah debootstrap runc netavark aardvark-dns python3-venv python3-yaml)
 missing=()
 for p in "${pkgs[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -76,8 +79,10 @@ bash scripts/install_deps.sh
 # default ulimits exceed the hard limit; vfs is the storage driver that works here. Written only
 # where no configuration exists (a machine set up otherwise keeps its own).
 mkdir -p /etc/containers
-[ -e /etc/containers/containers.conf ] || printf '[containers]\ndefault_ulimits = []\n[engine]\nruntime = "runc"\ncgroup_manager = "cgroupfs"\n' \
+[ -e /etc/containers/containers.conf ] || printf '[containers]\ndefault_ulimits = []\n[engine]\nruntime = "runc"\ncgroup_manager = "cgroupfs"\n[network]\nnetwork_backend = "netavark"\n' \
     > /etc/containers/containers.conf
+backend=$(podman info --format '{{.Host.NetworkBackend}}' 2>/dev/null || true)
+[ "$backend" = netavark ] || fail "podman's network backend is '$backend', not netavark: container names do not resolve on internal networks with CNI (set network_backend = \"netavark\" under [network] in /etc/containers/containers.conf; podman system reset if CNI networks exist)"
 [ -e /etc/containers/storage.conf ] || printf '[storage]\ndriver = "vfs"\nrunroot = "/run/containers/storage"\ngraphroot = "/var/lib/containers/storage"\n' \
     > /etc/containers/storage.conf
 mkdir -p "$WORK"

@@ -44,8 +44,7 @@ services:
       server:
         condition: service_healthy
     # The bridge waits up to 60 s for the server itself: podman-compose 1.6.0 on podman 4.3
-    # ignores `service_healthy` (it starts both at once), and the bridge's default 5 s was not
-    # always enough there (seen once in docker/check.sh).
+    # ignores `service_healthy` and starts both at once.
     command: ["scenario", "--server", "server:50051", "--connect-timeout", "60", "--config", "ring",
               "--out", "/out/ring"]
     networks: [sim]
