@@ -64,8 +64,9 @@ trap cleanup EXIT
 step "installing podman, debootstrap, SUMO and the bridge's packages (only what is missing)"
 # netavark + aardvark-dns: container names resolve on the compose demo's internal network (with
 # Debian's default CNI backend podman disables DNS on internal networks, "dns_enabled": false,
-# and the sumo service could not resolve `server`).
-pkgs=(podman buildah debootstrap runc netavark aardvark-dns python3-venv python3-yaml)
+# and the sumo service could not resolve `server`). catatonit: the pause binary from which
+# podman builds the infra image of a kube-play pod ("finding pause binary" without it).
+pkgs=(podman buildah debootstrap runc netavark aardvark-dns catatonit python3-venv python3-yaml)
 missing=()
 for p in "${pkgs[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
