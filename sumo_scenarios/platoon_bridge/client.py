@@ -116,7 +116,7 @@ class Client:
         """``drop_in``: the server's drop-in driving (domain blend, IDM fallback, the vehicle's
         limits, safe speed, action steps for any dt); off for replays, which must be the model
         alone. ``simulator_keeps_safety``: SUMO keeps the safe speed and every junction, signal
-        and stop rule (the scenario loop, speed mode 31); the server keeps only what belongs to
+        and stop rule (the scenario loop, speed mode 27); the server keeps only what belongs to
         the model (domain, blend, fallback, the vehicle's accel, decel and allowed speed)."""
         req = pb2.OpenSessionRequest(dt_s=dt, client_name=client_name,
                                      vehicle_idle_timeout_s=vehicle_idle_timeout_s,

@@ -102,13 +102,15 @@ struct Report {
     all: Count,
 }
 
-/// A table row's name: the source and who drove the follower (`human`, `ACC`).
-fn row(span: &platoon_data::Span, follower: usize) -> String {
+/// A table row: the source and who drove the follower (`human`, `ACC`).
+type Row = (String, String);
+
+fn row(span: &platoon_data::Span, follower: usize) -> Row {
     let driver = span
         .vehicles
         .get(follower)
         .map_or("?", |v| v.driver.as_str());
-    format!("{} ({driver})", span.source)
+    (span.source.clone(), driver.to_string())
 }
 
 /// Audits one span into `rows` (one per source and follower driver, [`row`]).
@@ -116,7 +118,7 @@ fn audit_span(
     span: &platoon_data::Span,
     a: &SafetyAuditArgs,
     limits: &VehicleLimits,
-    rows: &mut BTreeMap<String, Count>,
+    rows: &mut BTreeMap<Row, Count>,
 ) {
     let opts = PrepareOptions {
         dt: Seconds(a.dt),
@@ -215,25 +217,27 @@ pub fn run(a: &SafetyAuditArgs) -> Result<()> {
     };
     ensure!(!files.is_empty(), "no tidy platoon files to audit");
     let bar = crate::progress::files(files.len() as u64);
-    let mut by_source: BTreeMap<String, Count> = BTreeMap::new(); // by source and driver
+    let mut rows: BTreeMap<Row, Count> = BTreeMap::new();
     for path in &files {
         bar.set_message(path.display().to_string());
         let spans =
             tidy::read_spans(path).with_context(|| format!("reading {}", path.display()))?;
         for span in &spans {
-            audit_span(span, a, &limits, &mut by_source);
+            audit_span(span, a, &limits, &mut rows);
         }
         bar.inc(1);
     }
     bar.finish_and_clear();
     let mut all = Count::default();
+    let mut by_source: BTreeMap<String, Count> = BTreeMap::new();
     let mut by_driver: BTreeMap<String, Count> = BTreeMap::new();
-    for (name, c) in &by_source {
-        all.add(c);
-        let driver = name
-            .rsplit_once(" (")
-            .map_or("?", |(_, d)| d.trim_end_matches(')'));
-        by_driver.entry(format!("all {driver}")).or_default().add(c);
+    for ((source, driver), c) in rows {
+        all.add(&c);
+        by_driver
+            .entry(format!("all {driver}"))
+            .or_default()
+            .add(&c);
+        by_source.insert(format!("{source} ({driver})"), c);
     }
     let causes = &Change::ALL[1..];
     println!(

@@ -29,10 +29,11 @@
 //!    and Gipps' condition, written for Euler steps of dt — and so that no step ends with the
 //!    gap below `min_gap` on the way either ([`next_step_speed`]). The cap binds only where the
 //!    command breaks the condition, and then brakes as hard as it needs, up to the emergency
-//!    deceleration (what SUMO does). Measured on recorded drivers (`platoon safety-audit`): it
-//!    changes 6.8 % of their steps at dt 0.5 s (the earlier cap, which slowed at decel towards
-//!    the speed from which the vehicle could stop at its comfortable decel: 8.4 %), 0.4 % at dt
-//!    0.1 s — the rest is the one step the vehicle cannot react within.
+//!    deceleration (what SUMO does). Measured on recorded drivers (`platoon safety-audit`, SUMO's
+//!    default car): the whole frame changes 6.8 % of their steps at dt 0.5 s (with the earlier
+//!    cap, which slowed at decel towards the speed from which the vehicle could stop at its
+//!    comfortable decel: 8.4 %); this cap alone 5.3 % at dt 0.5 s and 0.45 % at dt 0.1 s — the
+//!    difference is the one step the vehicle cannot react within.
 //! 5. **Yellow commitment** ([`Situation::pass_by`]): a vehicle that could not stop for a yellow
 //!    light at its decel is committed to cross (SUMO's rule); it then accelerates at least
 //!    enough to cross the line before red ([`clearing_accel`]), within accel, below the allowed
@@ -523,7 +524,7 @@ pub enum Frame {
     /// The server: the whole frame of the module documentation (steps 1–5).
     #[default]
     Full,
-    /// The simulator (SUMO with its checks on, speed mode 31): its safe speed behind the leader,
+    /// The simulator (SUMO with its checks on, speed mode 27): its safe speed behind the leader,
     /// its junction, signal and stop rules, its emergency braking act on the answer. The server
     /// keeps what belongs to the model: steps 1–3 (domain and blend, fallback, the vehicle's
     /// accel, decel and allowed speed), without the safe-speed cap and the yellow commitment.
