@@ -48,9 +48,15 @@ pub struct TrainArgs {
     #[arg(long)]
     pub max_windows: Option<usize>,
     /// The model's name in its card (`model.json`, what servers and tables call it); default:
-    /// the variant's name.
+    /// the variant's name (with `-residual` after it for `--residual-on`).
     #[arg(long)]
     pub name: Option<String>,
+    /// Train the network as a residual on this IDM model folder (as `platoon calibrate` writes
+    /// it; calibrate it on the same split): the model's acceleration is then IDM's plus the
+    /// network's, the network starts at zero, and the checkpoint records the IDM as its `base`.
+    /// `idm`: the paper's Table III IDM.
+    #[arg(long, value_name = "IDM_DIR")]
+    pub residual_on: Option<PathBuf>,
     /// Checkpoint folder to write (weights.safetensors, model.json, training_log.csv,
     /// training_curve.svg).
     #[arg(long)]
@@ -78,6 +84,15 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         "split `{}` has no training windows",
         a.training.split
     );
+    let base = match &a.residual_on {
+        Some(dir) if dir.as_os_str() == "idm" => Some(platoon_core::IdmParams::PAPER),
+        Some(dir) => Some(
+            platoon_model::idm_file::load(dir)
+                .with_context(|| format!("--residual-on {}", dir.display()))?
+                .params,
+        ),
+        None => None,
+    };
     let cfg = TrainConfig {
         variant: a.variant,
         schedule: a.schedule.unwrap_or(a.variant.default_schedule()),
@@ -89,6 +104,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         seed: a.seed,
         backend: a.backend,
         dt_s: a.training.prep.dt,
+        base,
     };
     tracing::info!(
         variant = %cfg.variant, schedule = %cfg.schedule, fit = fit.len(), validation = val.len(),
@@ -144,8 +160,13 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         command: std::env::args().collect::<Vec<_>>().join(" "),
     };
     let training = serde_json::to_value(&record).context("recording the training run")?;
+    let name = match (&a.name, base) {
+        (Some(n), _) => n.clone(),
+        (None, Some(_)) => format!("{}-residual", cfg.variant.name()),
+        (None, None) => cfg.variant.name().to_string(),
+    };
     let mut ck = Checkpoint::new(
-        a.name.as_deref().unwrap_or(cfg.variant.name()),
+        name,
         platoon_core::Seconds(a.training.prep.dt),
         trained.norm,
         trained.weights.clone(),
@@ -158,6 +179,9 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         .flat_map(platoon_core::drive::window_inputs);
     if let Some(d) = OperatingDomain::measure(inputs, platoon_core::drive::DOMAIN_QUANTILE) {
         ck = ck.with_domain(d);
+    }
+    if let Some(b) = base {
+        ck = ck.with_base(b);
     }
     let hash = checkpoint::save(&a.out, &ck)
         .with_context(|| format!("saving checkpoint to {}", a.out.display()))?;

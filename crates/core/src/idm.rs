@@ -92,9 +92,17 @@ impl Idm {
         }
     }
 
-    /// The IDM acceleration for one follower.
+    /// The IDM acceleration for one follower ([`IdmParams::acceleration`]).
     pub fn acceleration(&self, input: &FollowerInput) -> MetresPerSecondSquared {
-        let p = &self.params;
+        self.params.acceleration(input)
+    }
+}
+
+impl IdmParams {
+    /// The IDM acceleration for one follower with these parameters (the module's equations;
+    /// the gap floored at [`MIN_GAP`]).
+    pub fn acceleration(&self, input: &FollowerInput) -> MetresPerSecondSquared {
+        let p = self;
         let v = input.speed.get();
         let approach = v - input.leader_speed.get();
         let s_star = p.min_gap.get()

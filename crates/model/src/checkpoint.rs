@@ -41,6 +41,12 @@
 //! checkpoint without it is trusted everywhere by the drop-in layer. A checkpoint without it
 //! hashes as before.
 //!
+//! `base` (optional; `platoon_core::IdmParams`, the fields of an IDM model file's `params`)
+//! makes the network a residual on that IDM: the model's acceleration is
+//! `IDM_base(v, Δv, gap) + network(v, Δv, Δx)` (`platoon train --residual-on`). A build that
+//! does not know the field refuses the file (unknown fields are refused), rather than serving
+//! the residual alone as if it were the model.
+//!
 //! `content_hash` is the lowercase hex SHA-256 of the bytes of `weights.safetensors` followed by
 //! the *canonical JSON* of every other field of `model.json`: the object with its keys sorted
 //! (by their UTF-8 bytes, at every depth), no whitespace, strings and numbers as `serde_json`
@@ -88,6 +94,9 @@ pub struct Checkpoint {
     pub training: Value,
     /// The region of inputs the training data covers, when measured.
     pub domain: Option<OperatingDomain>,
+    /// The IDM the network is a residual on (`None`: the network alone; see
+    /// [`LstmModel::with_base`]).
+    pub base: Option<platoon_core::IdmParams>,
     /// The verified content hash, set by [`load`]; ignored by [`save`], which computes and
     /// returns it.
     pub content_hash: Option<String>,
@@ -175,6 +184,7 @@ impl Checkpoint {
             weights,
             training,
             domain: None,
+            base: None,
             content_hash: None,
         }
     }
@@ -185,12 +195,19 @@ impl Checkpoint {
         self
     }
 
+    /// The same checkpoint as a residual on IDM with `base`.
+    pub fn with_base(mut self, base: platoon_core::IdmParams) -> Self {
+        self.base = Some(base);
+        self
+    }
+
     /// The model for inference, carrying the content hash and the training record.
     pub fn into_model(self) -> Result<LstmModel, ModelError> {
         Ok(
             LstmModel::new(self.name, self.dt, self.normalizer, self.weights)?
                 .with_provenance(self.content_hash, self.training)
-                .with_domain(self.domain),
+                .with_domain(self.domain)
+                .with_base(self.base),
         )
     }
 }
@@ -316,6 +333,10 @@ struct Meta {
     training: Value,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     domain: Option<OperatingDomain>,
+    /// The IDM the network is a residual on; absent for a network alone (so that a build that
+    /// does not know residuals refuses the file instead of serving the residual as the model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    base: Option<platoon_core::IdmParams>,
 }
 
 const META_FIELDS: [&str; 8] = [
@@ -364,6 +385,7 @@ pub fn save(dir: impl AsRef<Path>, checkpoint: &Checkpoint) -> Result<String, Ch
         normalizer: checkpoint.normalizer,
         training: checkpoint.training.clone(),
         domain: checkpoint.domain.clone(),
+        base: checkpoint.base,
     };
     let json_err = |e: serde_json::Error| CheckpointError::Json {
         path: dir.join(META_FILE),
@@ -516,6 +538,32 @@ pub fn load(dir: impl AsRef<Path>) -> Result<Checkpoint, CheckpointError> {
             meta.dt_s
         )));
     }
+    if let Some(b) = &meta.base {
+        let positive = [
+            ("accel", b.accel.get()),
+            ("decel", b.decel.get()),
+            ("desired_speed", b.desired_speed.get()),
+            ("delta", b.delta),
+        ];
+        let non_negative = [
+            ("min_gap", b.min_gap.get()),
+            ("time_headway", b.time_headway.get()),
+        ];
+        for (field, x) in positive {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(invalid(format!(
+                    "base.{field} is {x}; it must be a positive number"
+                )));
+            }
+        }
+        for (field, x) in non_negative {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(invalid(format!(
+                    "base.{field} is {x}; it must be a number ≥ 0"
+                )));
+            }
+        }
+    }
 
     // weights.safetensors
     let tensors =
@@ -550,6 +598,7 @@ pub fn load(dir: impl AsRef<Path>) -> Result<Checkpoint, CheckpointError> {
         weights,
         training: meta.training,
         domain: meta.domain,
+        base: meta.base,
         content_hash: Some(recorded),
     })
 }

@@ -4,7 +4,7 @@
 use crate::activation::sigmoid_exact;
 use crate::fast::{self, Fast, LANES};
 use crate::weights::{LstmWeights, Normalizer, WeightsError};
-use platoon_core::{CarFollowingModel, FollowerInput, MetresPerSecondSquared, Seconds};
+use platoon_core::{CarFollowingModel, FollowerInput, IdmParams, MetresPerSecondSquared, Seconds};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock, PoisonError};
 
@@ -101,6 +101,7 @@ pub struct LstmModel {
     content_hash: Option<String>,
     training: serde_json::Value,
     domain: Option<platoon_core::OperatingDomain>,
+    base: Option<IdmParams>,
     threads: usize,
 }
 
@@ -127,6 +128,7 @@ impl LstmModel {
             content_hash: None,
             training: serde_json::Value::Null,
             domain: None,
+            base: None,
             threads: default_threads(),
         })
     }
@@ -193,6 +195,28 @@ impl LstmModel {
         self.domain.as_ref()
     }
 
+    /// Makes the network a residual on IDM with `base` (`None`: the network alone): the
+    /// model's acceleration is then `IDM_base(v, Δv, gap) + network(v, Δv, Δx)`, the network
+    /// trained on what IDM leaves unexplained (`platoon train --residual-on`).
+    pub fn with_base(mut self, base: Option<IdmParams>) -> Self {
+        self.base = base;
+        self
+    }
+
+    /// The IDM the network is a residual on, when it is one ([`LstmModel::with_base`]).
+    pub fn base(&self) -> Option<&IdmParams> {
+        self.base.as_ref()
+    }
+
+    /// Adds the base IDM's acceleration to the network's, when the model is a residual.
+    fn add_base(&self, inputs: &[FollowerInput], accel: &mut [MetresPerSecondSquared]) {
+        if let Some(p) = &self.base {
+            for (a, inp) in accel.iter_mut().zip(inputs) {
+                *a = MetresPerSecondSquared(a.get() + p.acceleration(inp).get());
+            }
+        }
+    }
+
     /// The checkpoint's training record (`null` when built in memory).
     pub fn training(&self) -> &serde_json::Value {
         &self.training
@@ -213,7 +237,9 @@ impl LstmModel {
 
     /// The fast step on raw `f32` inputs, one thread, [`Kernel::Dispatched`]:
     /// `inputs[n] = (v m/s, Δv m/s, Δx m)`, not normalised; `state` is `[n · state_len]`, read
-    /// and overwritten; `accel[n]` receives m/s².
+    /// and overwritten; `accel[n]` receives m/s². The network alone: for a residual model
+    /// ([`LstmModel::with_base`]) this is the residual, without the base IDM (which needs the
+    /// leader's length).
     ///
     /// # Panics
     /// When the slice lengths disagree.
@@ -260,6 +286,7 @@ impl LstmModel {
         let dispatched = kernel == Kernel::Dispatched;
         self.split(threads, inputs, state, accel, |i, s, a| {
             fast::run_followers(&self.fast, dispatched, i, s, a);
+            self.add_base(i, a);
         });
     }
 
@@ -338,6 +365,7 @@ impl LstmModel {
             let st = &mut state[n * self.state_len..(n + 1) * self.state_len];
             accel[n] = MetresPerSecondSquared(f64::from(self.reference_one(raw_inputs(inp), st)));
         }
+        self.add_base(inputs, accel);
     }
 
     /// [`LstmModel::step_reference`] on raw `f32` inputs, as [`LstmModel::step_raw`].

@@ -415,3 +415,75 @@ fn invalid_checkpoints_are_not_saved() {
     assert!(save(dir.path(), &ck).is_err());
     assert!(!dir.path().join(META_FILE).exists());
 }
+
+/// A residual checkpoint (`base`): the IDM survives the round trip, the model answers the
+/// network's acceleration plus that IDM's (fast and reference step alike), removing or changing
+/// the base breaks the hash, and a base that is no IDM is refused naming its field.
+#[test]
+fn residual_checkpoints_add_their_base_idm() {
+    use platoon_core::IdmParams;
+    let dir = tempfile::tempdir().unwrap();
+    let base = IdmParams {
+        accel: platoon_core::MetresPerSecondSquared(0.9),
+        ..IdmParams::PAPER
+    };
+    let ck = checkpoint(&PAPER_HIDDEN).with_base(base);
+    save(dir.path(), &ck).unwrap();
+    assert_eq!(read_json(dir.path())["base"]["accel"], 0.9);
+    let back = load(dir.path()).unwrap();
+    assert_eq!(back.base, Some(base));
+    let residual = back.into_model().unwrap();
+    assert_eq!(residual.base(), Some(&base));
+    let alone = LstmModel::new(&ck.name, ck.dt, ck.normalizer, ck.weights.clone()).unwrap();
+    assert_eq!(alone.base(), None);
+
+    let n = 13;
+    let inputs = bench_inputs(n, 9);
+    let s = alone.state_len();
+    let (mut s1, mut s2, mut s3) = (
+        vec![0.0f32; n * s],
+        vec![0.0f32; n * s],
+        vec![0.0f32; n * s],
+    );
+    let zero = || vec![MetresPerSecondSquared::ZERO; n];
+    let (mut a1, mut a2, mut a3) = (zero(), zero(), zero());
+    for _ in 0..3 {
+        alone.step(&inputs, &mut s1, &mut a1);
+        residual.step(&inputs, &mut s2, &mut a2);
+        residual.step_reference(&inputs, &mut s3, &mut a3);
+        // The carried state is the network's alone: the base adds to the answer only.
+        assert_eq!(s1, s2);
+        for k in 0..n {
+            let want = a1[k].get() + base.acceleration(&inputs[k]).get();
+            assert!((a2[k].get() - want).abs() < 1e-9, "fast step, vehicle {k}");
+            assert!(
+                (a3[k].get() - want).abs() < 1e-4,
+                "reference step, vehicle {k}"
+            );
+        }
+    }
+
+    let keep = read_json(dir.path());
+    for edit in ["remove", "change"] {
+        let mut meta = keep.clone();
+        if edit == "remove" {
+            meta.as_object_mut().unwrap().remove("base");
+        } else {
+            meta["base"]["time_headway"] = json!(1.2);
+        }
+        write_json(dir.path(), &meta);
+        let err = load(dir.path()).unwrap_err();
+        assert!(
+            matches!(err, CheckpointError::HashMismatch { .. }),
+            "{edit}: {err}"
+        );
+    }
+    for (field, value) in [("accel", json!(-1.0)), ("min_gap", json!(-0.5))] {
+        let mut meta = keep.clone();
+        meta["base"][field] = value;
+        write_json(dir.path(), &meta);
+        let err = load(dir.path()).unwrap_err().to_string();
+        assert!(err.contains(&format!("base.{field}")), "{field}: {err}");
+        assert!(err.contains(META_FILE), "{field}: {err}");
+    }
+}

@@ -78,6 +78,16 @@ impl LstmNet {
         }
     }
 
+    /// The same network with its head's weights and bias set to zero: it answers the
+    /// normaliser's mean acceleration whatever it sees (a residual model starts as its base).
+    /// The cells keep their initialisation, so the head's gradient is not zero.
+    pub fn with_zero_head(mut self) -> Self {
+        let device = self.head_w.val().device();
+        self.head_w = Param::from_tensor(Tensor::zeros(self.head_w.val().dims(), &device));
+        self.head_b = Param::from_tensor(Tensor::zeros([1], &device));
+        self
+    }
+
     /// Zero state for `n` vehicles.
     pub fn zero_state(&self, n: usize, device: &Device) -> NetState {
         self.cells

@@ -8,6 +8,7 @@
 //! leader_i(t) = actual_{i−1}(t)             pair training (Algorithm 1: each follower behind its recorded leader)
 //!             = fed_{i−1}(t), actual for i=1  platoon training (Algorithm 2: the platoon interconnected)
 //! a_i(t)     = LSTM(v_fed, v_leader − v_fed, x_leader − x_fed; h_i)
+//!              [+ IDM_base(v_fed, v_leader, x_leader − x_fed − length_leader)  for a residual model]
 //! v_i(t+1)   = max(0, v_fed + a·dt),   x_i(t+1) = x_fed + v_i(t+1)·dt   = generated_i(t+1)
 //! ```
 //!
@@ -17,7 +18,8 @@
 
 use crate::net::LstmNet;
 use burn::tensor::{Device, Tensor, TensorData};
-use platoon_core::PlatoonWindow;
+use platoon_core::drive::DEFAULT_LEADER_LENGTH;
+use platoon_core::{IdmParams, PlatoonWindow};
 use platoon_model::Normalizer;
 
 /// Recorded windows as tensors.
@@ -28,6 +30,10 @@ pub struct RolloutBatch {
     pub x: Tensor<3>,
     /// Speeds `[B, I, T]`, m/s.
     pub v: Tensor<3>,
+    /// The length of each follower's leader `[B, I−1]`, m (vehicle i−1 for follower i; the
+    /// record's, else [`DEFAULT_LEADER_LENGTH`], as in offline generation): the base IDM of a
+    /// residual model needs the bumper gap.
+    pub leader_length: Tensor<2>,
 }
 
 impl RolloutBatch {
@@ -39,6 +45,7 @@ impl RolloutBatch {
         let (b, i, t) = (windows.len(), windows[0].vehicles(), windows[0].samples());
         let mut x = Vec::with_capacity(b * i * t);
         let mut v = Vec::with_capacity(b * i * t);
+        let mut lengths = Vec::with_capacity(b * (i - 1));
         for w in windows {
             assert!(
                 w.vehicles() == i && w.samples() == t,
@@ -50,10 +57,16 @@ impl RolloutBatch {
                 x.extend(w.x[k].iter().map(|m| (m.get() - origin) as f32));
                 v.extend(w.v[k].iter().map(|s| s.get() as f32));
             }
+            lengths.extend(
+                w.lengths[..i - 1]
+                    .iter()
+                    .map(|l| l.unwrap_or(DEFAULT_LEADER_LENGTH).get() as f32),
+            );
         }
         Self {
             x: Tensor::from_data(TensorData::new(x, [b, i, t]), device),
             v: Tensor::from_data(TensorData::new(v, [b, i, t]), device),
+            leader_length: Tensor::from_data(TensorData::new(lengths, [b, i - 1]), device),
         }
     }
 
@@ -64,8 +77,8 @@ impl RolloutBatch {
 }
 
 /// Rolls the network through a batch. `mask` `[B, I−1, T−1]` holds 1 where the actual state is
-/// fed and 0 where the generated one is. Returns the generated follower positions `[B, I−1, T]`
-/// (sample 0 = the record).
+/// fed and 0 where the generated one is; with `base`, the network is a residual on that IDM.
+/// Returns the generated follower positions `[B, I−1, T]` (sample 0 = the record).
 pub fn rollout(
     net: &LstmNet,
     batch: &RolloutBatch,
@@ -73,6 +86,7 @@ pub fn rollout(
     platoon: bool,
     norm: &Normalizer,
     dt: f32,
+    base: Option<&IdmParams>,
 ) -> Tensor<3> {
     let [b, i, t] = batch.dims();
     let f = i - 1;
@@ -112,6 +126,14 @@ pub fn rollout(
         } else {
             (xa.narrow(1, 0, f), va.narrow(1, 0, f))
         };
+        let base_accel = base.map(|p| {
+            idm_accel(
+                p,
+                v_fed.clone(),
+                v_lead.clone(),
+                x_lead.clone() - x_fed.clone() - batch.leader_length.clone(),
+            )
+        });
         // [B, F, 3] → [B·F, 3], normalised
         let inp = Tensor::stack::<3>(
             vec![
@@ -129,11 +151,39 @@ pub fn rollout(
             .reshape([b, f])
             .mul_scalar(norm.accel_std)
             .add_scalar(norm.accel_mean);
+        let a = match base_accel {
+            Some(idm) => a + idm,
+            None => a,
+        };
         v_gen = (v_fed + a.mul_scalar(dt)).clamp_min(0.0);
         x_gen = x_fed + v_gen.clone().mul_scalar(dt);
         xs.push(x_gen.clone());
     }
     Tensor::stack(xs, 2)
+}
+
+/// IDM's acceleration `[B, F]` (`platoon_core::IdmParams::acceleration`, in tensors): own speed
+/// `v`, the leader's speed, and the bumper `gap` (floored at `platoon_core::idm::MIN_GAP`).
+pub fn idm_accel(p: &IdmParams, v: Tensor<2>, v_leader: Tensor<2>, gap: Tensor<2>) -> Tensor<2> {
+    let a = p.accel.get() as f32;
+    let sqrt_ab = (p.accel.get() * p.decel.get()).sqrt() as f32;
+    let approach = v.clone() - v_leader;
+    let s_star = (v.clone().mul_scalar(p.time_headway.get() as f32)
+        + (v.clone() * approach).div_scalar(2.0 * sqrt_ab))
+    .clamp_min(0.0)
+    .add_scalar(p.min_gap.get() as f32);
+    let s = gap.clamp_min(platoon_core::idm::MIN_GAP.get() as f32);
+    let ratio = v.div_scalar(p.desired_speed.get() as f32);
+    // δ = 4 (every IDM here) as two squarings: exact, and no `powf` of a speed that rounding
+    // left a hair below zero.
+    let free = if p.delta == 4.0 {
+        let r2 = ratio.clone() * ratio;
+        r2.clone() * r2
+    } else {
+        ratio.powf_scalar(p.delta as f32)
+    };
+    let interaction = (s_star / s).powi_scalar(2);
+    (free + interaction).neg().add_scalar(1.0).mul_scalar(a)
 }
 
 /// The platoon-level position MSE (Algorithm 2, line 12) over followers and steps 2..T.

@@ -170,6 +170,11 @@ pub struct TrainConfig {
     pub backend: Backend,
     /// Decision interval, seconds.
     pub dt_s: f64,
+    /// The IDM the network is trained as a residual on (`None`, absent from older records: the
+    /// network alone). The network's head starts at zero, so that training starts from this
+    /// IDM exactly and the network learns what IDM leaves unexplained.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<platoon_core::IdmParams>,
 }
 
 impl TrainConfig {
@@ -186,6 +191,7 @@ impl TrainConfig {
             seed: 1,
             backend: Backend::Flex,
             dt_s: 0.5,
+            base: None,
         }
     }
 }
@@ -299,9 +305,12 @@ pub fn closed_loop_metrics(
     weights: &LstmWeights,
     norm: &Normalizer,
     dt: Seconds,
+    base: Option<platoon_core::IdmParams>,
     windows: &[PlatoonWindow],
 ) -> Option<Metrics> {
-    let model = LstmModel::new("validation", dt, *norm, weights.clone()).ok()?;
+    let model = LstmModel::new("validation", dt, *norm, weights.clone())
+        .ok()?
+        .with_base(base);
     platoon_core::score::score(&model, windows)
         .ok()
         .map(|s| s.metrics)
@@ -355,6 +364,9 @@ pub fn train(
     let mut rng = SplitMix64::new(cfg.seed ^ 0x5EED_CAFE_F00D_D00D);
     let norm = normalizer(train_windows);
     let mut net = LstmNet::new(&cfg.hidden, &device);
+    if cfg.base.is_some() {
+        net = net.with_zero_head();
+    }
     let mut optim = AdamConfig::new()
         .with_grad_clipping(Some(GradientClippingConfig::Norm(cfg.clip_norm)))
         .init();
@@ -384,6 +396,7 @@ pub fn train(
                 cfg.variant.platoon(),
                 &norm,
                 dt.get() as f32,
+                cfg.base.as_ref(),
             );
             let loss = position_mse(x_gen, &batch);
             loss_sum += f64::from(loss.clone().into_scalar::<f32>());
@@ -396,7 +409,7 @@ pub fn train(
         let (val_mae_m, val_mmaae_m) = if val_windows.is_empty() {
             (f64::NAN, f64::NAN)
         } else {
-            closed_loop_metrics(&weights, &norm, dt, val_windows)
+            closed_loop_metrics(&weights, &norm, dt, cfg.base, val_windows)
                 .map_or((f64::NAN, f64::NAN), |m| (m.mae_m, m.mmaae_m))
         };
         // Select by validation MAE (by training loss when there is no validation set). A NaN

@@ -66,6 +66,7 @@ fn epsilon_one_is_teacher_forcing() {
             platoon,
             model.normalizer(),
             0.5,
+            None,
         ));
         let mut worst = 0.0f64;
         for (b, w) in ws.iter().enumerate() {
@@ -112,6 +113,7 @@ fn epsilon_zero_is_closed_loop_generation() {
         true,
         model.normalizer(),
         0.5,
+        None,
     ));
     let generated = generate(
         &model,
@@ -326,4 +328,76 @@ fn shipped_training_record_is_typed_without_loss() {
     assert_eq!(r.config.variant, Variant::IntLstm);
     assert_eq!(r.split, "i80-lane2");
     assert_eq!(serde_json::to_value(&r).unwrap(), ck.training);
+}
+
+/// A residual on IDM (`TrainConfig::base`): the training forward pass at ε = 0 is offline
+/// generation with the inference model carrying the same base; with the head at zero the
+/// model is its base IDM exactly (plus the normaliser's mean acceleration, a constant); and its
+/// training loss falls.
+#[test]
+fn residual_on_idm_is_generation_and_starts_at_its_base() {
+    let ws = windows(24);
+    let base = platoon_core::IdmParams::PAPER;
+    let opts = GenerationOptions {
+        default_length: Metres(4.7),
+    };
+    let device = Backend::Flex.device();
+    let refs: Vec<&PlatoonWindow> = ws[..8].iter().collect();
+    let batch = RolloutBatch::new(&refs, &device);
+    for zero_head in [false, true] {
+        device.seed(13);
+        let mut net = LstmNet::new(&[10, 10, 5], &device);
+        if zero_head {
+            net = net.with_zero_head();
+        }
+        let norm = normalizer(&ws);
+        let model = LstmModel::new("residual", Seconds(0.5), norm, net.to_weights())
+            .unwrap()
+            .with_base(Some(base));
+        let (x, [_, f, t]) = positions(rollout(
+            &net,
+            &batch,
+            ones_or_zeros(&ws[..8], 0.0),
+            true,
+            &norm,
+            0.5,
+            Some(&base),
+        ));
+        let generated = generate(&model, &ws[..8], opts).unwrap();
+        let mut worst = 0.0f64;
+        for (b, (w, g)) in ws.iter().zip(&generated).enumerate() {
+            let origin = w.x[w.vehicles() - 1][0].get();
+            for i in 1..=f {
+                for k in 0..t {
+                    let got = f64::from(x[(b * f + i - 1) * t + k]) + origin;
+                    worst = worst.max((g.x[i][k].get() - got).abs());
+                }
+            }
+        }
+        assert!(
+            worst < 1e-3,
+            "zero head {zero_head}: training forward and generation differ by {worst} m"
+        );
+        if zero_head {
+            // Step by step: the model's answer is the base IDM's plus the mean acceleration.
+            let inputs: Vec<FollowerInput> = platoon_core::drive::window_inputs(&ws[0]).collect();
+            let mut state = vec![0.0f32; inputs.len() * model.state_len()];
+            let mut acc = vec![MetresPerSecondSquared::ZERO; inputs.len()];
+            model.step(&inputs, &mut state, &mut acc);
+            for (a, inp) in acc.iter().zip(&inputs) {
+                let want = base.acceleration(inp).get() + f64::from(norm.accel_mean);
+                assert!((a.get() - want).abs() < 1e-6, "{} against {want}", a.get());
+            }
+        }
+    }
+    // Free-running training from the base: the loss falls.
+    let cfg = TrainConfig {
+        base: Some(base),
+        epochs: 6,
+        schedule: platoon_train::Schedule::AlwaysGenerated,
+        ..small_config(3, Backend::Flex)
+    };
+    let trained = train(&cfg, &ws[..16], &ws[16..], &mut |_| {}).unwrap();
+    let (first, last) = (trained.log[0].train_loss, trained.log[5].train_loss);
+    assert!(last < first, "loss {first} → {last} did not fall");
 }
