@@ -45,6 +45,31 @@ FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "telepo
 # domain), SUMO's own model on a free road, and SUMO's own model approaching a junction or a
 # stop, or in a merge.
 SHARES = ("learned", "blended", "out_of_domain", "free_road", "approach")
+# The model's inputs, as the server's domain names them: which one left the domain most (the
+# lowest of the three per-input weights) is counted for each blended and outside-the-domain step.
+DOMAIN_INPUTS = ("speed", "delta_v", "spacing")
+
+
+def domain_ranges(card) -> dict | None:
+    """``{input: (low, high, margin)}`` of a model card's operating domain (``GetModel``), or
+    ``None`` when the model records none."""
+    if card is None or not card.HasField("domain"):
+        return None
+    return {r.name: (r.low, r.high, r.margin) for r in card.domain.inputs}
+
+
+def limiting_input(ranges: dict, v: float, lv: float, s: float) -> str:
+    """The input that left the domain most: the one with the lowest weight (1 inside its range,
+    falling linearly to 0 at ``margin`` beyond it: the server's ``InputRange::weight``); ties go
+    to the first of speed, Δv, spacing."""
+    best, best_w = DOMAIN_INPUTS[0], 2.0
+    for name, x in zip(DOMAIN_INPUTS, (v, lv - v, s)):
+        low, high, margin = ranges[name]
+        out = low - x if x < low else x - high if x > high else 0.0
+        w = 1.0 if out <= 0.0 else (max(0.0, 1.0 - out / margin) if margin > 0.0 else 0.0)
+        if w < best_w:
+            best, best_w = name, w
+    return best
 
 
 def resolve_config(name: str) -> Path:
@@ -312,6 +337,8 @@ def _share_summary(res: ScenarioResult) -> dict:
     ahead, lane-change cooperation; commanded against resulting speed) or the server's frame
     before sending it (its vehicle limits). In all, and per driven vType."""
     total = {k: sum(c.get(k, 0) for c in res.shares.values()) for k in SHARES}
+    by_input = {share: {i: sum(c.get(f"{share}:{i}", 0) for c in res.shares.values())
+                        for i in DOMAIN_INPUTS} for share in ("blended", "out_of_domain")}
     changed = sum(res.sumo_changed.values()) + res.server_limited
     commanded = res.commanded_steps
     by_type = {}
@@ -320,10 +347,16 @@ def _share_summary(res: ScenarioResult) -> dict:
         by_type[tid] = {**{f"{k}_vehicle_steps": c.get(k, 0) for k in SHARES},
                         "safety_changed_vehicle_steps": (sum(ch.values())
                                                          + c.get("server_limited", 0)),
-                        "server_limited_vehicle_steps": c.get("server_limited", 0)}
+                        "server_limited_vehicle_steps": c.get("server_limited", 0),
+                        **{f"{share}_by_input": {i: c.get(f"{share}:{i}", 0)
+                                                 for i in DOMAIN_INPUTS}
+                           for share in ("blended", "out_of_domain")}}
     return {
         "driven_vehicle_steps": sum(total.values()),
         **{f"{k}_vehicle_steps": total[k] for k in SHARES},
+        # Which input left the domain most, for the blended and the outside-the-domain steps.
+        "blended_by_input": by_input["blended"],
+        "out_of_domain_by_input": by_input["out_of_domain"],
         "commanded_vehicle_steps": commanded,
         "safety_changed_vehicle_steps": changed,
         "safety_changed_by_cause": {
@@ -344,8 +377,12 @@ def shares_line(s: dict) -> str:
     pct = {k: 100.0 * s[f"{k}_vehicle_steps"] / n for k in SHARES}
     cmd = s.get("commanded_vehicle_steps") or 0
     changed = 100.0 * s["safety_changed_vehicle_steps"] / cmd if cmd else 0.0
+    by = [sum((s.get(f"{k}_by_input") or {}).get(i, 0) for k in ("blended", "out_of_domain"))
+          for i in DOMAIN_INPUTS]
+    left = (" (left by v/Δv/s: " + "/".join(f"{100.0 * c / sum(by):.0f}" for c in by) + " %)"
+            if sum(by) else "")
     return (f"learned {pct['learned']:.1f} %, blended {pct['blended']:.1f} %, outside the "
-            f"domain {pct['out_of_domain']:.1f} %, free road (SUMO) {pct['free_road']:.1f} %, "
+            f"domain {pct['out_of_domain']:.1f} %{left}, free road (SUMO) {pct['free_road']:.1f} %, "
             f"approach (SUMO) {pct['approach']:.1f} % of {n} driven vehicle-steps; the safety layer "
             f"changed {changed:.1f} % of {cmd} commands")
 

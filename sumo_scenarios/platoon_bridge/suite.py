@@ -64,11 +64,21 @@ def _shares(s: dict) -> str:
     vehicle-steps, and the % of commands SUMO changed."""
     n = s.get("driven_vehicle_steps") or 0
     if not n:
-        return "- | - | - | - | - | -"
+        return "- | - | - | - | - | - | -"
     cells = [f"{100.0 * s[f'{k}_vehicle_steps'] / n:.0f}" for k in scenario.SHARES]
     cmd = s.get("commanded_vehicle_steps") or 0
     cells.append(f"{100.0 * s['safety_changed_vehicle_steps'] / cmd:.0f}" if cmd else "-")
+    cells.append(_left_by(s))
     return " | ".join(cells)
+
+
+def _left_by(s: dict) -> str:
+    """Of the blended and outside-the-domain steps, the % whose speed / Δv / spacing left the
+    domain most ("-" when there are none, or the summary predates the count)."""
+    by = [s.get(f"{k}_by_input") or {} for k in ("blended", "out_of_domain")]
+    counts = [sum(b.get(i, 0) for b in by) for i in scenario.DOMAIN_INPUTS]
+    total = sum(counts)
+    return "/".join(f"{100.0 * c / total:.0f}" for c in counts) if total else "-"
 
 
 def scenario_names(a) -> list[str]:
@@ -153,19 +163,21 @@ def merge(a, names: list[str]) -> int:
         rows.append(_row(name, "SUMO (vType's model)", sumo))
         verdict = ", ".join(f"{c} {'ok' if ok else 'FAILED'}" + (f" ({d})" if d and c not in SAFETY else "")
                             for c, ok, d in cs)
-        rows.append(f"| {name} | checks | {verdict} ||||||||||||||||")
+        rows.append(f"| {name} | checks | {verdict} |||||||||||||||||")
     head = ("| scenario | driver | mean speed m/s | free-flow speed m/s | max flow veh/h | speed sd "
             "m/s | collisions | teleports | emergency brakings | speed-limit violations | "
             "red-light violations | min bumper gap m | learned % | blended % | outside the "
-            "domain % | free road % | approach % | SUMO changed % |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+            "domain % | free road % | approach % | SUMO changed % | domain left by v/Δv/s % |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     md = ("Drop-in suite: the vehicles of the marked vTypes driven by the server (learned) and by "
           "SUMO's own model, same scenario and seed. Measures over every vehicle (mean speed, "
           "speed sd, flow) or over the marked vTypes (the rest). Shares, of the driven "
           "vehicle-steps: the learned model at full weight, blended with the fallback, the "
           "fallback alone behind a leader outside the model's domain, SUMO's own model on a free "
           "road and approaching a junction; SUMO changed: commanded speeds SUMO lowered or bounded "
-          "(its safe speed, limits ahead, lane-change cooperation).\n\n" + head + "\n" +
+          "(its safe speed, limits ahead, lane-change cooperation); domain left by: of the blended and "
+          "outside-the-domain steps, the % whose speed, Δv or spacing was furthest outside the "
+          "model's domain.\n\n" + head + "\n" +
           "\n".join(rows) + "\n")
     write_atomically(a.out / "suite.md", lambda f: f.write(md))
     write_atomically(a.out / "suite.json", lambda f: f.write(json.dumps(results, indent=2) + "\n"))

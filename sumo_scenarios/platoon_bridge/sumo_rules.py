@@ -50,7 +50,8 @@ from .client import IdMap, Session
 from .controller import ServerDriver
 from .errors import UsageError
 from .scenario import (FREE_GAP, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES, STOP_BELOW,
-                       ScenarioResult, _cfg_value, _loop_offsets, _Types, measure_step,
+                       ScenarioResult, _cfg_value, _loop_offsets, _Types, domain_ranges,
+                       limiting_input, measure_step,
                        vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
 
@@ -393,6 +394,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     driver = ServerDriver(sumo, session, dt, on_server_loss, log,
                           "SUMO's own model drives them from now on")
     shares = res.shares
+    ranges = domain_ranges(session.model) if session is not None else None
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
     t0 = time.perf_counter()
@@ -638,13 +640,16 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             ended = []
             t_apply = time.perf_counter()
             with sumo.guard("applying the speeds"):
-                for name, v, a, w, lim_hit, sumo_drives in zip(
-                        names, req["v"], r.acceleration, r.model_weight or [1.0] * len(names),
-                        r.limited, who):
+                for name, v, lv, sp, a, w, lim_hit, sumo_drives in zip(
+                        names, req["v"], req["lv"], req["s"], r.acceleration,
+                        r.model_weight or [1.0] * len(names), r.limited, who):
                     share = sumo_drives or ("learned" if w >= 1.0 else
                                             "out_of_domain" if w <= 0.0 else "blended")
                     counts = shares.setdefault(type_of[name], dict.fromkeys(SHARES, 0))
                     counts[share] += 1
+                    if ranges is not None and share in ("blended", "out_of_domain"):
+                        key = f"{share}:{limiting_input(ranges, v, lv, sp)}"
+                        counts[key] = counts.get(key, 0) + 1
                     if sumo_drives:
                         yielding.pop(name, None)
                         hand_back(name)

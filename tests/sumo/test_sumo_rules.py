@@ -100,6 +100,10 @@ class Shares(unittest.TestCase):
         self.assertEqual(shares, s["driven_vehicle_steps"], "the shares partition the steps")
         self.assertEqual(sum(v["learned_vehicle_steps"] for v in s["shares_by_vtype"].values()),
                          s["learned_vehicle_steps"])
+        # Which input left the domain partitions the blended and the outside-the-domain steps.
+        for share in ("blended", "out_of_domain"):
+            self.assertEqual(sum(s[f"{share}_by_input"].values()), s[f"{share}_vehicle_steps"])
+            self.assertEqual(sorted(s[f"{share}_by_input"]), ["delta_v", "spacing", "speed"])
         return s
 
     def lone_car(self) -> str:
@@ -137,6 +141,26 @@ class Shares(unittest.TestCase):
         self.assertEqual(t["out_of_domain_vehicle_steps"] + t["blended_vehicle_steps"]
                          + t["free_road_vehicle_steps"], 0)
         self.assertGreater(t["learned_vehicle_steps"], 0.7 * t["driven_vehicle_steps"])
+
+    def test_a_freeway_leaves_the_domain_by_speed(self):
+        # The shipped model knows congested I-80 (speeds up to 14.3 m/s, a 3.6 m/s margin): on
+        # the lane drop's 25–29 m/s freeway the speed is what leaves its domain.
+        t = self.scenario("lanedrop", "--end", "200")
+        outside = t["out_of_domain_vehicle_steps"]
+        self.assertGreater(outside, 1000)
+        self.assertGreater(t["out_of_domain_by_input"]["speed"], 0.9 * outside)
+
+
+class LimitingInput(unittest.TestCase):
+    """``limiting_input``: the input with the lowest of the server's per-input weights."""
+
+    def test_the_input_furthest_outside_wins(self):
+        from platoon_bridge.scenario import limiting_input
+        r = {"speed": (0.0, 14.0, 4.0), "delta_v": (-3.0, 3.0, 2.0), "spacing": (6.0, 44.0, 10.0)}
+        self.assertEqual(limiting_input(r, 16.0, 16.0, 50.0), "spacing")   # 0.5 vs 0.4
+        self.assertEqual(limiting_input(r, 17.0, 17.0, 50.0), "speed")     # 0.25 vs 0.4
+        self.assertEqual(limiting_input(r, 10.0, 5.0, 20.0), "delta_v")    # Δv −5: weight 0
+        self.assertEqual(limiting_input(r, 20.0, 14.0, 60.0), "speed")     # all 0: the first
 
 
 if __name__ == "__main__":
