@@ -14,7 +14,9 @@ the vehicle through every step). Who drives the step:
   own model, limits ahead, turns) or bound it by accel: what it changed is counted (commanded
   against resulting speed);
 - **SUMO's own vType model** (``setSpeed(id, -1)``): on a free road (no leader within
-  ``LOOKAHEAD`` m: the free-road law of every SUMO model); approaching a junction, within the
+  ``LOOKAHEAD`` m, or none within the model's interaction range: the spacing at which its
+  domain gives it no weight any more, its range's upper end plus the margin; the free-road law
+  of every SUMO model); approaching a junction, within the
   distance SUMO plans the approach over (``_planning_distance``: ``MSVehicle::planMoveInternal``
   plans it from the TraCI speed otherwise, and the foes yield differently); near a ``<stop>`` or
   stopped (a command would replace SUMO's stop speed); on the lanes of a merge
@@ -395,6 +397,10 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                           "SUMO's own model drives them from now on")
     shares = res.shares
     ranges = domain_ranges(session.model) if session is not None else None
+    # The model's interaction range: beyond it the model has no weight (its domain's spacing
+    # range and margin), so a leader there leaves a free road (issue 19's definition). A model
+    # without a domain interacts with every leader SUMO reports.
+    reach_m = ranges["spacing"][1] + ranges["spacing"][2] if ranges else math.inf
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
     t0 = time.perf_counter()
@@ -601,7 +607,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     who.append("approach")   # a merge: SUMO's lane changer drives it
                 elif vid in with_stops and _stop_within(V, vid, lane, pos, reach, with_stops):
                     who.append("approach")   # a stop: SUMO drives it in and out
-                elif not has:
+                elif not has or sp > reach_m:
                     who.append("free_road")
                 elif lane[0] == ":" or to_end < reach:
                     who.append("approach")   # a junction

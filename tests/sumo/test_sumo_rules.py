@@ -143,11 +143,14 @@ class Shares(unittest.TestCase):
         self.assertGreater(t["learned_vehicle_steps"], 0.7 * t["driven_vehicle_steps"])
 
     def test_a_freeway_leaves_the_domain_by_speed(self):
-        # The shipped model knows congested I-80 (speeds up to 14.3 m/s, a 3.6 m/s margin): on
-        # the lane drop's 25–29 m/s freeway the speed is what leaves its domain.
+        # The shipped model knows congested I-80 (speeds up to 14.3 m/s, a 3.6 m/s margin;
+        # spacings up to 44 m, a 9.4 m margin): on the lane drop's 25–29 m/s freeway a leader
+        # within its interaction range (53 m) is outside its domain by speed; most leaders are
+        # further: a free road.
         t = self.scenario("lanedrop", "--end", "200")
         outside = t["out_of_domain_vehicle_steps"]
-        self.assertGreater(outside, 1000)
+        self.assertGreater(outside, 100)
+        self.assertGreater(t["free_road_vehicle_steps"], outside)
         self.assertGreater(t["out_of_domain_by_input"]["speed"], 0.9 * outside)
 
 
