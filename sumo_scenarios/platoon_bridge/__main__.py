@@ -13,14 +13,21 @@ from . import errors
 from .errors import BridgeError, UsageError
 
 
-def _server_args(p: argparse.ArgumentParser) -> None:
+# The shipped models the commands serve when ``--spawn-server`` names none: the paper's
+# Int-LSTM (I-80) for the replays and the regression gate, the drop-in model (every source, a
+# residual on IDM: README, "The drop-in model") for scenarios, the suite and the bench.
+PAPER_MODEL = "int-lstm"
+DROP_IN_MODEL = "drop-in-residual"
+
+
+def _server_args(p: argparse.ArgumentParser, default_model: str) -> None:
     g = p.add_argument_group("server")
     g.add_argument("--server", default="127.0.0.1:50051", metavar="HOST:PORT",
                    help="address of a running `platoon serve` (default %(default)s)")
-    g.add_argument("--spawn-server", metavar="MODEL",
+    g.add_argument("--spawn-server", metavar="MODEL", nargs="?", const=default_model,
                    help="start a local `platoon serve --model MODEL` on a free loopback port "
-                        "for this run (int-lstm, drop-in-lstm, idm, sumo-idm or a checkpoint "
-                        "folder); the binary is "
+                        "for this run (drop-in-residual, int-lstm, drop-in-lstm, idm, sumo-idm "
+                        "or a checkpoint folder; with no MODEL: %(const)s); the binary is "
                         "$PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target "
                         "{release,debug}/platoon")
     # From the environment by default: a token on the command line shows in process listings.
@@ -272,14 +279,14 @@ def main(argv=None) -> int:
 
     r = sub.add_parser("replay", help="recorded platoons: leader prescribed, followers from the "
                                       "server, scored against the record and SUMO's IDM")
-    _server_args(r)
+    _server_args(r, PAPER_MODEL)
     _replay_args(r)
     r.add_argument("--out", type=Path, required=True, help="output folder")
     r.set_defaults(func=cmd_replay)
 
     s = sub.add_parser("scenario", help="a SUMO scenario with the vehicles of chosen vTypes "
                                         "driven by the server")
-    _server_args(s)
+    _server_args(s, DROP_IN_MODEL)
     s.add_argument("--config", required=True,
                    help="`ring`, `onramp` (shipped) or a .sumocfg path")
     s.add_argument("--vtypes", help="comma-separated vType ids driven by the server (default: "
@@ -306,7 +313,7 @@ def main(argv=None) -> int:
     u = sub.add_parser("suite", help="the shipped scenario suite, learned and SUMO-IDM: a table "
                                      "of traffic measures and the drop-in checks; exit 1 on any "
                                      "collision, speed-limit or red-light violation")
-    _server_args(u)
+    _server_args(u, DROP_IN_MODEL)
     u.add_argument("--scenarios", help="comma-separated scenario names (default: all shipped); "
                                        "the shards' unit list follows it")
     u.add_argument("--end", type=float, help="simulated seconds per run (default: each config's; "
@@ -339,7 +346,7 @@ def main(argv=None) -> int:
                                     "and served through the bridge as the model (serve "
                                     "sumo-idm), side by side on SUMO's statistic-output and "
                                     "tripinfo-output; exit 1 when a measure is off")
-    _server_args(n)
+    _server_args(n, "sumo-idm")
     n.add_argument("--config", required=True, help="`ring`, `onramp` (shipped) or a .sumocfg path")
     n.add_argument("--design", choices=("sumo",), default="sumo",
                    help="the bridge's design (the only one; see scenario --help)")
@@ -353,7 +360,7 @@ def main(argv=None) -> int:
 
     g = sub.add_parser("regress", help="replay and compare with a baseline metrics file; "
                                        "exit 1 on regression")
-    _server_args(g)
+    _server_args(g, PAPER_MODEL)
     _replay_args(g)
     g.set_defaults(split=None)
     g.add_argument("--baseline", type=Path,
@@ -365,7 +372,7 @@ def main(argv=None) -> int:
 
     b = sub.add_parser("bench", help="per-step wall time with N server-driven vehicles vs "
                                      "SUMO's own IDM, in one run")
-    _server_args(b)
+    _server_args(b, DROP_IN_MODEL)
     b.add_argument("--vehicles", default="100,1000,5000")
     b.add_argument("--steps", type=int, default=200)
     b.add_argument("--out", type=Path)

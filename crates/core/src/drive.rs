@@ -127,6 +127,10 @@ pub struct OperatingDomain {
     pub samples: u64,
 }
 
+/// The highest speed counted as standing still when a domain is measured (m/s): the data
+/// records standstill when its lowest speed is at most this ([`OperatingDomain::measure`]).
+pub const STANDING_SPEED: f64 = 0.1;
+
 /// The quantile level [`OperatingDomain::measure`] uses by default: 1 % and 99 %.
 pub const DOMAIN_QUANTILE: f64 = 0.01;
 
@@ -161,6 +165,13 @@ impl OperatingDomain {
     /// Measures the domain of `inputs` (every input a model was trained on): the `quantile` and
     /// `1 − quantile` levels of each input, each with a blend margin of a quarter of its width
     /// (at least 1 m/s for v, 0.5 m/s for Δv and 5 m for spacing). `None` without inputs.
+    ///
+    /// One exception, at standstill: where the data records vehicles standing (its lowest speed
+    /// at most [`STANDING_SPEED`]) and the lower speed quantile lies within one margin of zero,
+    /// the speed range starts at 0. The lowest `quantile` of the speeds then lies between
+    /// standstill and the quantile — recorded driving, not extrapolation — and a queue standing
+    /// at a red light is a state the model was trained on (the `drop-in` split's 1 % quantile is
+    /// 0.48 m/s, with some 9,700 of its samples below it, so its queues were all blended).
     pub fn measure(inputs: impl IntoIterator<Item = FollowerInput>, quantile: f64) -> Option<Self> {
         let (mut v, mut dv, mut s) = (Vec::new(), Vec::new(), Vec::new());
         for i in inputs {
@@ -184,9 +195,13 @@ impl OperatingDomain {
             }
         };
         let samples = v.len() as u64;
+        let mut speed = range(&mut v, 1.0);
+        if v[0] <= STANDING_SPEED && speed.low < speed.margin {
+            speed.low = 0.0;
+        }
         Some(Self {
             quantile,
-            speed_mps: range(&mut v, 1.0),
+            speed_mps: speed,
             delta_v_mps: range(&mut dv, 0.5),
             spacing_m: range(&mut s, 5.0),
             samples,
@@ -804,12 +819,22 @@ mod tests {
             spacing: Metres(10.0 + i as f64),
             leader_length: Metres(4.7),
         });
-        let d = OperatingDomain::measure(inputs, 0.01).unwrap();
-        assert_eq!((d.speed_mps.low, d.speed_mps.high), (0.1, 9.9));
+        let d = OperatingDomain::measure(inputs.clone(), 0.01).unwrap();
+        // The data stands still (its lowest speed is 0) and the 1 % quantile, 0.1 m/s, is
+        // within the margin (2.45 m/s) of it: the speed range starts at standstill.
+        assert_eq!((d.speed_mps.low, d.speed_mps.high), (0.0, 9.9));
+        assert!((d.speed_mps.margin - 2.45).abs() < 1e-12);
         assert_eq!((d.spacing_m.low, d.spacing_m.high), (11.0, 109.0));
         assert_eq!(d.delta_v_mps.margin, 0.5);
         assert_eq!(d.samples, 101);
         assert!(OperatingDomain::measure([], 0.01).is_none());
+        // Data that never stands (5–15 m/s) keeps its quantile.
+        let moving = inputs.map(|i| FollowerInput {
+            speed: MetresPerSecond(5.0 + i.speed.get()),
+            ..i
+        });
+        let d = OperatingDomain::measure(moving, 0.01).unwrap();
+        assert_eq!(d.speed_mps.low, 5.1);
     }
 
     /// On a free road the vehicle follows IDM's free term to the allowed speed and never passes it.
