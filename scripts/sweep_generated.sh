@@ -6,7 +6,7 @@
 # the traffic engineer's measures is printed (collisions, speed-limit and red-light violations,
 # min bumper gap, brakings beyond decel, mean and free-flow speed, max flow, arrivals).
 #
-#   bash scripts/sweep_generated.sh [OUT]      (default OUT: /tmp/platoon-sweep; ~10 min)
+#   bash scripts/sweep_generated.sh [OUT]      (default OUT: /tmp/platoon-sweep; ~70 s)
 #
 # As a Kubernetes Indexed Job, options after OUT (OUT is then needed; a shared OUT folder):
 #   bash scripts/sweep_generated.sh OUT --of N [--index K]   run only the units at positions K mod
@@ -19,8 +19,8 @@
 #       unit's summary.json must be there).
 #   bash scripts/sweep_generated.sh OUT --list     runs nothing: the units with their indices and
 #       their number (a Job's completions for one unit per index).
-# PLATOON_SWEEP_MODEL=MODEL: the model of the learned runs' local server (default int-lstm; e.g.
-# drop-in-lstm or a checkpoint folder). PLATOON_SERVER=HOST:PORT: the learned runs use that server
+# PLATOON_SWEEP_MODEL=MODEL: the model of the learned runs' local server (default the drop-in
+# model drop-in-residual; e.g. int-lstm, drop-in-lstm or a checkpoint folder). PLATOON_SERVER=HOST:PORT: the learned runs use that server
 # instead of a local `--spawn-server`, with or without the options above (its token, if any:
 # $PLATOON_TOKEN, read by the bridge).
 #
@@ -162,7 +162,7 @@ X
 config "$d" r.rou.xml 0.3 600
 fi
 
-learned=(--spawn-server "${PLATOON_SWEEP_MODEL:-int-lstm}")   # the model of the learned runs
+learned=(--spawn-server "${PLATOON_SWEEP_MODEL:-drop-in-residual}")   # the model of the learned runs
 if [ -n "${PLATOON_SERVER:-}" ]; then
     learned=(--server "$PLATOON_SERVER")    # the bridge reads $PLATOON_TOKEN itself
 fi
