@@ -208,6 +208,14 @@ impl OperatingDomain {
         })
     }
 
+    /// The model's interaction range (m): the spacing beyond which the domain gives the model no
+    /// weight (the spacing range's upper end plus its margin). A leader further ahead leaves the
+    /// vehicle on a free road, as far as the model is concerned (what the share accounting
+    /// counts as free road).
+    pub fn interaction_range_m(&self) -> f64 {
+        self.spacing_m.high + self.spacing_m.margin
+    }
+
     /// The model's weight for `input`: the product of the three per-input weights; 1 well inside,
     /// 0 outside the margins, continuous everywhere.
     pub fn weight(&self, input: &FollowerInput) -> f64 {

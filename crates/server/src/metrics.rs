@@ -109,8 +109,9 @@ pub struct Metrics {
 
 /// Who answered a drop-in vehicle-step, for [`Metrics::drop_in_steps`]: the model at full
 /// weight, blended with the fallback at its domain's edge, or the fallback alone — on a free road
-/// (no leader, no stop point) or behind an obstacle outside the model's domain. (What the server
-/// answered; the SUMO bridge's summary says which answers it applied.)
+/// (no leader or stop point within the model's interaction range,
+/// `OperatingDomain::interaction_range_m`) or behind an obstacle outside the model's domain.
+/// (What the server answered; the SUMO bridge's summary says which answers it applied.)
 #[derive(Clone, Copy, Debug)]
 pub enum DropInDriver {
     /// The model at full weight.
@@ -124,7 +125,8 @@ pub enum DropInDriver {
 }
 
 impl DropInDriver {
-    /// From a decision's model weight and whether the vehicle had a leader or a stop point.
+    /// From a decision's model weight and whether the vehicle had a leader or a stop point within
+    /// the model's interaction range.
     pub fn of(model_weight: f64, has_obstacle: bool) -> Self {
         if !has_obstacle && model_weight <= 0.0 {
             DropInDriver::FreeRoad

@@ -321,7 +321,11 @@ impl Session {
                 model_weight.push(d.model_weight);
                 limited_count += u64::from(d.limited);
                 out_of_domain += u32::from(d.model_weight < 1.0);
-                by_driver[DropInDriver::of(d.model_weight, sit.model_input().1) as usize] += 1;
+                // A leader (or stop point) beyond the model's interaction range is a free road.
+                let (input, has_obstacle) = sit.model_input();
+                let in_range = has_obstacle
+                    && domain.is_none_or(|d| input.spacing.get() <= d.interaction_range_m());
+                by_driver[DropInDriver::of(d.model_weight, in_range) as usize] += 1;
                 emergency += u32::from(d.emergency);
             }
             for (counter, n) in self.metrics.drop_in_steps.iter().zip(by_driver) {
@@ -671,6 +675,46 @@ mod tests {
         );
     }
 
+    /// A leader beyond the model's interaction range (its domain's spacing range plus margin,
+    /// here 40 + 10 m) is a free road in the drop-in counts; within it, outside the range, the
+    /// model is blended; inside, learned.
+    #[test]
+    fn a_leader_beyond_the_interaction_range_is_a_free_road() {
+        let range = |low, high, margin| drive::InputRange { low, high, margin };
+        let domain = platoon_core::OperatingDomain {
+            quantile: 0.01,
+            speed_mps: range(0.0, 30.0, 5.0),
+            delta_v_mps: range(-5.0, 5.0, 1.0),
+            spacing_m: range(5.0, 40.0, 10.0),
+            samples: 100,
+        };
+        assert_eq!(domain.interaction_range_m(), 50.0);
+        let model = platoon_model::LstmModel::new(
+            "test",
+            Seconds(0.5),
+            platoon_model::Normalizer::IDENTITY,
+            platoon_model::LstmWeights::random(&[8], 3),
+        )
+        .expect("valid model")
+        .with_domain(Some(domain));
+        let mut s = session_of(model, 10);
+        s.opts.drop_in = true;
+        let t = Instant::now();
+        let mut r = request(0, &[1, 2, 3]);
+        r.spacing_m = vec![60.0, 45.0, 20.0];
+        s.step(batch(r), t).unwrap();
+        let n = |d: DropInDriver| s.metrics.drop_in_steps[d as usize].get();
+        assert_eq!(
+            [
+                n(DropInDriver::FreeRoad),
+                n(DropInDriver::Blended),
+                n(DropInDriver::Learned),
+                n(DropInDriver::OutOfDomain)
+            ],
+            [1, 1, 1, 0]
+        );
+    }
+
     fn session(max_vehicles: usize) -> Session {
         let model = platoon_model::LstmModel::new(
             "test",
@@ -679,6 +723,10 @@ mod tests {
             platoon_model::LstmWeights::random(&[8], 3),
         )
         .expect("valid model");
+        session_of(model, max_vehicles)
+    }
+
+    fn session_of(model: platoon_model::LstmModel, max_vehicles: usize) -> Session {
         Session::new(
             "s".into(),
             Arc::new(ServedModel::lstm(model)),
