@@ -42,8 +42,8 @@ RED = set("rRu")    # SUMO's signal states that forbid passing (u = red-yellow)
 FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "teleport", "min-gap")
 # Who drove a driven vehicle-step (summary's share accounting): the learned model at full
 # weight, blended with the fallback, the fallback alone behind a leader (outside the model's
-# domain), SUMO's own model on a free road, and SUMO's own model approaching a junction or a
-# stop, or in a merge.
+# domain), a free road (no leader within the model's interaction range), and SUMO's own model
+# approaching a junction or a stop, or in a merge.
 SHARES = ("learned", "blended", "out_of_domain", "free_road", "approach")
 # The model's inputs, as the server's domain names them: which one left the domain most (the
 # lowest of the three per-input weights) is counted for each blended and outside-the-domain step.
@@ -331,7 +331,9 @@ def summary(res: ScenarioResult) -> dict:
 def _share_summary(res: ScenarioResult) -> dict:
     """Who drove the driven vehicle-steps (those the server answered), partitioned: the learned
     model at full weight, blended with the fallback, the fallback alone with a leader (outside
-    the model's domain), SUMO's own model on a free road, SUMO's own model approaching a junction
+    the model's domain), a free road (no leader within the model's interaction range: SUMO's own
+    model without one within 250 m, else the server's free-road law), SUMO's own model
+    approaching a junction
     or a stop or in a merge;
     and how often the safety layer changed a commanded speed — SUMO (its safe speed, limits
     ahead, lane-change cooperation; commanded against resulting speed) or the server's frame

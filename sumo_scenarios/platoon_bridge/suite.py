@@ -173,8 +173,8 @@ def merge(a, names: list[str]) -> int:
           "SUMO's own model, same scenario and seed. Measures over every vehicle (mean speed, "
           "speed sd, flow) or over the marked vTypes (the rest). Shares, of the driven "
           "vehicle-steps: the learned model at full weight, blended with the fallback, the "
-          "fallback alone behind a leader outside the model's domain, SUMO's own model on a free "
-          "road and approaching a junction; SUMO changed: commanded speeds SUMO lowered or bounded "
+          "fallback alone behind a leader outside the model's domain, a free road (no leader within "
+          "the model's interaction range) and SUMO's own model approaching a junction; SUMO changed: commanded speeds SUMO lowered or bounded "
           "(its safe speed, limits ahead, lane-change cooperation); domain left by: of the blended and "
           "outside-the-domain steps, the % whose speed, Δv or spacing was furthest outside the "
           "model's domain.\n\n" + head + "\n" +

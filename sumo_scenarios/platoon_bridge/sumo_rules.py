@@ -14,9 +14,7 @@ the vehicle through every step). Who drives the step:
   own model, limits ahead, turns) or bound it by accel: what it changed is counted (commanded
   against resulting speed);
 - **SUMO's own vType model** (``setSpeed(id, -1)``): on a free road (no leader within
-  ``LOOKAHEAD`` m, or none within the model's interaction range: the spacing at which its
-  domain gives it no weight any more, its range's upper end plus the margin; the free-road law
-  of every SUMO model); approaching a junction, within the
+  ``LOOKAHEAD`` m: the free-road law of every SUMO model); approaching a junction, within the
   distance SUMO plans the approach over (``_planning_distance``: ``MSVehicle::planMoveInternal``
   plans it from the TraCI speed otherwise, and the foes yield differently); near a ``<stop>`` or
   stopped (a command would replace SUMO's stop speed); on the lanes of a merge
@@ -398,8 +396,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     shares = res.shares
     ranges = domain_ranges(session.model) if session is not None else None
     # The model's interaction range: beyond it the model has no weight (its domain's spacing
-    # range and margin), so a leader there leaves a free road (issue 19's definition). A model
-    # without a domain interacts with every leader SUMO reports.
+    # range and margin), so a leader there leaves a free road in the share accounting (issue
+    # 19's definition). A model without a domain interacts with every leader SUMO reports.
     reach_m = ranges["spacing"][1] + ranges["spacing"][2] if ranges else math.inf
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
@@ -607,7 +605,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     who.append("approach")   # a merge: SUMO's lane changer drives it
                 elif vid in with_stops and _stop_within(V, vid, lane, pos, reach, with_stops):
                     who.append("approach")   # a stop: SUMO drives it in and out
-                elif not has or sp > reach_m:
+                elif not has:
                     who.append("free_road")
                 elif lane[0] == ":" or to_end < reach:
                     who.append("approach")   # a junction
@@ -651,6 +649,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         r.model_weight or [1.0] * len(names), r.limited, who):
                     share = sumo_drives or ("learned" if w >= 1.0 else
                                             "out_of_domain" if w <= 0.0 else "blended")
+                    if share == "out_of_domain" and sp > reach_m:
+                        # A leader beyond the model's interaction range: a free road (the
+                        # server's fallback drives it, IDM's free-road law with the far leader's
+                        # small interaction term; handing it to SUMO's own model instead broke
+                        # the crossing's braking test: Krauss brakes late and handed vehicles
+                        # over too close to stop within decel).
+                        share = "free_road"
                     counts = shares.setdefault(type_of[name], dict.fromkeys(SHARES, 0))
                     counts[share] += 1
                     if ranges is not None and share in ("blended", "out_of_domain"):
