@@ -327,7 +327,8 @@ for k in 0 1; do
 done
 note "sweep units 0, 1: $(seconds_since "$t0") s"
 for k in 0 1; do
-    bash scripts/sweep_generated.sh "$WORK/direct/sweep" --of 10 --index $k > "$WORK/direct-sweep-$k.log" 2>&1 \
+    # The Pods' server serves int-lstm (k8s/), so the direct run drives the same model.
+    PLATOON_SWEEP_MODEL=int-lstm bash scripts/sweep_generated.sh "$WORK/direct/sweep" --of 10 --index $k > "$WORK/direct-sweep-$k.log" 2>&1 \
         || { tail -20 "$WORK/direct-sweep-$k.log"; fail "sweep unit $k run directly"; }
 done
 for mode in learned sumo; do

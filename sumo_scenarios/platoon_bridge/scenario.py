@@ -45,6 +45,20 @@ FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "telepo
 # domain), a free road (no leader within the model's interaction range), and SUMO's own model
 # approaching a junction or a stop, or in a merge.
 SHARES = ("learned", "blended", "out_of_domain", "free_road", "approach")
+# How much SUMO changed a commanded speed, m/s (|resulting − commanded|), the bins' upper bounds:
+# under 0.01 m/s is rounding and SUMO's own integration, 0.01–0.1 a nudge, 0.1–1 a bound that
+# matters, beyond 1 m/s SUMO overruled the model.
+CHANGE_SIZES_MPS = (0.01, 0.1, 1.0)
+
+
+def change_size_bin(diff: float) -> str:
+    """The ``safety_changed_by_size`` key of a change of ``diff`` m/s."""
+    lo = 0.0
+    for hi in CHANGE_SIZES_MPS:
+        if diff < hi:
+            return f"{lo:g}-{hi:g}_mps"
+        lo = hi
+    return f"over_{lo:g}_mps"
 # The model's inputs, as the server's domain names them: which one left the domain most (the
 # lowest of the three per-input weights) is counted for each blended and outside-the-domain step.
 DOMAIN_INPUTS = ("speed", "delta_v", "spacing")
@@ -186,6 +200,9 @@ class ScenarioResult:
     commanded_steps: int = 0
     sumo_changed: dict = field(default_factory=dict)
     sumo_changed_by_vtype: dict = field(default_factory=dict)
+    # Commands SUMO changed (slower or faster), by how much the resulting speed differs: the
+    # bounds of CHANGE_SIZES_MPS, m/s.
+    sumo_changed_by_size: dict = field(default_factory=dict)
     # Answers the server's frame changed (its limits: accel, decel, the allowed speed).
     server_limited: int = 0
     # Vehicle-steps above the allowed speed that ended a step the model commanded (the others
@@ -365,6 +382,9 @@ def _share_summary(res: ScenarioResult) -> dict:
             "sumo_slower": res.sumo_changed.get("slower", 0),
             "sumo_faster": res.sumo_changed.get("faster", 0),
             "sumo_lane_change_or_rule": res.sumo_changed.get("yield", 0),
+            # sumo_slower + sumo_faster by |resulting − commanded speed|.
+            "sumo_by_size": {change_size_bin(b): res.sumo_changed_by_size.get(change_size_bin(b), 0)
+                             for b in (0.0, *CHANGE_SIZES_MPS)},
             "server_vehicle_limits": res.server_limited,
         },
         "shares_by_vtype": by_type,

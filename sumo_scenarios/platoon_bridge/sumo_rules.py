@@ -50,9 +50,8 @@ from .client import IdMap, Session
 from .controller import ServerDriver
 from .errors import UsageError
 from .scenario import (FREE_GAP, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES, STOP_BELOW,
-                       ScenarioResult, _cfg_value, _loop_offsets, _Types, domain_ranges,
-                       limiting_input, measure_step,
-                       vtype_steppings)
+                       ScenarioResult, _cfg_value, _loop_offsets, _Types, change_size_bin,
+                       domain_ranges, limiting_input, measure_step, vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
 
 COMMAND_TOLERANCE = 1e-6  # m/s between commanded and resulting speed before SUMO "changed" it
@@ -525,6 +524,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     continue
                 if abs(v - cmd) > COMMAND_TOLERANCE:
                     _count_change(res, type_of[vid], "slower" if v < cmd else "faster")
+                    size = change_size_bin(abs(v - cmd))
+                    res.sumo_changed_by_size[size] = res.sumo_changed_by_size.get(size, 0) + 1
                 own = sub[vid].get(tc.VAR_SPEED_WITHOUT_TRACI, v)
                 if 0.0 <= own < v - YIELD_TOLERANCE:
                     yielding[vid] = cmd

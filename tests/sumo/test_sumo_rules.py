@@ -100,6 +100,9 @@ class Shares(unittest.TestCase):
         self.assertEqual(shares, s["driven_vehicle_steps"], "the shares partition the steps")
         self.assertEqual(sum(v["learned_vehicle_steps"] for v in s["shares_by_vtype"].values()),
                          s["learned_vehicle_steps"])
+        # The sizes of SUMO's changes partition them.
+        by = s["safety_changed_by_cause"]
+        self.assertEqual(sum(by["sumo_by_size"].values()), by["sumo_slower"] + by["sumo_faster"])
         # Which input left the domain partitions the blended and the outside-the-domain steps.
         for share in ("blended", "out_of_domain"):
             self.assertEqual(sum(s[f"{share}_by_input"].values()), s[f"{share}_vehicle_steps"])
