@@ -268,7 +268,8 @@ def cmd_stubs(a) -> int:
     return errors.EXIT_OK
 
 
-def main(argv=None) -> int:
+def parser() -> argparse.ArgumentParser:
+    """The command line of every subcommand."""
     # `platoon-bridge` when run as the installed console script.
     prog = ("platoon-bridge" if Path(sys.argv[0]).name == "platoon-bridge"
             else "python3 -m platoon_bridge")
@@ -381,8 +382,11 @@ def main(argv=None) -> int:
     st = sub.add_parser("stubs", help="(re)generate the gRPC stubs from proto/")
     st.add_argument("--force", action="store_true")
     st.set_defaults(func=cmd_stubs)
+    return p
 
-    a = p.parse_args(argv)
+
+def main(argv=None) -> int:
+    a = parser().parse_args(argv)
     try:
         return a.func(a)
     except BridgeError as e:

@@ -12,6 +12,24 @@ from platoon_bridge.client import IdMap
 
 
 class Units(unittest.TestCase):
+    def test_spawn_server_alone_serves_the_shipped_default(self):
+        """`--spawn-server` naming no model: the drop-in model for scenarios, the suite and the
+        bench, the paper's Int-LSTM for replays and the regression gate; both shipped."""
+        from pathlib import Path
+
+        from platoon_bridge.__main__ import DROP_IN_MODEL, PAPER_MODEL, parser
+        p = parser()
+        for cmd, want in (("scenario --config ring", DROP_IN_MODEL), ("suite", DROP_IN_MODEL),
+                          ("bench", DROP_IN_MODEL), ("replay", PAPER_MODEL),
+                          ("regress", PAPER_MODEL), ("null --config ring", "sumo-idm")):
+            a = p.parse_args([*cmd.split(), "--spawn-server", "--out", "x"])
+            self.assertEqual(a.spawn_server, want, cmd)
+            a = p.parse_args([*cmd.split(), "--spawn-server", "idm", "--out", "x"])
+            self.assertEqual(a.spawn_server, "idm", cmd)
+        models = Path(__file__).resolve().parents[2] / "models"
+        for name in (DROP_IN_MODEL, PAPER_MODEL):
+            self.assertTrue((models / name / "model.json").is_file(), name)
+
     def test_replay_is_scored_by_the_paper_metrics(self):
         """A SUMO-only replay of 5 windows, scored by `platoon score`, against MAE and MMaAE
         recomputed here from the replay's own positions (followers 2..I, steps 2..T)."""
