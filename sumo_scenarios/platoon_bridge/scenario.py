@@ -391,6 +391,16 @@ def _share_summary(res: ScenarioResult) -> dict:
     }
 
 
+def left_by(s: dict) -> str:
+    """Of summary ``s``'s blended and outside-the-domain steps, the % whose speed / Δv / spacing
+    left the domain most, as "a/b/c" ("" when there are none, or the summary predates the
+    count)."""
+    by = [sum((s.get(f"{k}_by_input") or {}).get(i, 0) for k in ("blended", "out_of_domain"))
+          for i in DOMAIN_INPUTS]
+    total = sum(by)
+    return "/".join(f"{100.0 * c / total:.0f}" for c in by) if total else ""
+
+
 def shares_line(s: dict) -> str:
     """The share accounting of summary ``s`` in one line (percent of the driven vehicle-steps)."""
     n = s.get("driven_vehicle_steps") or 0
@@ -399,10 +409,8 @@ def shares_line(s: dict) -> str:
     pct = {k: 100.0 * s[f"{k}_vehicle_steps"] / n for k in SHARES}
     cmd = s.get("commanded_vehicle_steps") or 0
     changed = 100.0 * s["safety_changed_vehicle_steps"] / cmd if cmd else 0.0
-    by = [sum((s.get(f"{k}_by_input") or {}).get(i, 0) for k in ("blended", "out_of_domain"))
-          for i in DOMAIN_INPUTS]
-    left = (" (left by v/Δv/s: " + "/".join(f"{100.0 * c / sum(by):.0f}" for c in by) + " %)"
-            if sum(by) else "")
+    left = left_by(s)
+    left = f" (left by v/Δv/s: {left} %)" if left else ""
     return (f"learned {pct['learned']:.1f} %, blended {pct['blended']:.1f} %, outside the "
             f"domain {pct['out_of_domain']:.1f} %{left}, free road (SUMO) {pct['free_road']:.1f} %, "
             f"approach (SUMO) {pct['approach']:.1f} % of {n} driven vehicle-steps; the safety layer "

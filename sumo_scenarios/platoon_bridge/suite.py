@@ -68,17 +68,8 @@ def _shares(s: dict) -> str:
     cells = [f"{100.0 * s[f'{k}_vehicle_steps'] / n:.0f}" for k in scenario.SHARES]
     cmd = s.get("commanded_vehicle_steps") or 0
     cells.append(f"{100.0 * s['safety_changed_vehicle_steps'] / cmd:.0f}" if cmd else "-")
-    cells.append(_left_by(s))
+    cells.append(scenario.left_by(s) or "-")
     return " | ".join(cells)
-
-
-def _left_by(s: dict) -> str:
-    """Of the blended and outside-the-domain steps, the % whose speed / Δv / spacing left the
-    domain most ("-" when there are none, or the summary predates the count)."""
-    by = [s.get(f"{k}_by_input") or {} for k in ("blended", "out_of_domain")]
-    counts = [sum(b.get(i, 0) for b in by) for i in scenario.DOMAIN_INPUTS]
-    total = sum(counts)
-    return "/".join(f"{100.0 * c / total:.0f}" for c in counts) if total else "-"
 
 
 def scenario_names(a) -> list[str]:

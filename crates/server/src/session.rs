@@ -321,10 +321,13 @@ impl Session {
                 model_weight.push(d.model_weight);
                 limited_count += u64::from(d.limited);
                 out_of_domain += u32::from(d.model_weight < 1.0);
-                // A leader (or stop point) beyond the model's interaction range is a free road.
-                let (input, has_obstacle) = sit.model_input();
-                let in_range = has_obstacle
-                    && domain.is_none_or(|d| input.spacing.get() <= d.interaction_range_m());
+                // A leader (or stop point) beyond the model's interaction range is a free road
+                // (only a step at weight 0 can be one: within the range the model has weight).
+                let in_range = d.model_weight > 0.0 || {
+                    let (input, has_obstacle) = sit.model_input();
+                    has_obstacle
+                        && domain.is_none_or(|r| input.spacing.get() <= r.interaction_range_m())
+                };
                 by_driver[DropInDriver::of(d.model_weight, in_range) as usize] += 1;
                 emergency += u32::from(d.emergency);
             }

@@ -45,6 +45,29 @@ fn ones_or_zeros(ws: &[PlatoonWindow], v: f32) -> Tensor<3> {
     )
 }
 
+/// The largest |generated − rolled-out| follower position (m): `x` is the rollout's `[B, F, T]`
+/// positions (relative to each window's last vehicle at sample 0), `generated` offline
+/// generation of the same windows.
+fn worst_position_gap(
+    ws: &[PlatoonWindow],
+    generated: &[platoon_core::PlatoonTrajectory],
+    x: &[f32],
+    f: usize,
+    t: usize,
+) -> f64 {
+    let mut worst = 0.0f64;
+    for (b, (w, g)) in ws.iter().zip(generated).enumerate() {
+        let origin = w.x[w.vehicles() - 1][0].get();
+        for i in 1..=f {
+            for k in 0..t {
+                let got = f64::from(x[(b * f + i - 1) * t + k]) + origin;
+                worst = worst.max((g.x[i][k].get() - got).abs());
+            }
+        }
+    }
+    worst
+}
+
 fn positions(t: Tensor<3>) -> (Vec<f32>, [usize; 3]) {
     let dims = t.dims();
     (platoon_train::net::values(t), dims)
@@ -123,16 +146,7 @@ fn epsilon_zero_is_closed_loop_generation() {
         },
     )
     .unwrap();
-    let mut worst = 0.0f64;
-    for (b, (w, g)) in ws.iter().zip(&generated).enumerate() {
-        let origin = w.x[w.vehicles() - 1][0].get();
-        for i in 1..=f {
-            for k in 0..t {
-                let got = f64::from(x[(b * f + i - 1) * t + k]) + origin;
-                worst = worst.max((g.x[i][k].get() - got).abs());
-            }
-        }
-    }
+    let worst = worst_position_gap(&ws, &generated, &x, f, t);
     assert!(
         worst < 1e-3,
         "closed-loop training forward and offline generation differ by {worst} m"
@@ -364,16 +378,7 @@ fn residual_on_idm_is_generation_and_starts_at_its_base() {
             Some(&base),
         ));
         let generated = generate(&model, &ws[..8], opts).unwrap();
-        let mut worst = 0.0f64;
-        for (b, (w, g)) in ws.iter().zip(&generated).enumerate() {
-            let origin = w.x[w.vehicles() - 1][0].get();
-            for i in 1..=f {
-                for k in 0..t {
-                    let got = f64::from(x[(b * f + i - 1) * t + k]) + origin;
-                    worst = worst.max((g.x[i][k].get() - got).abs());
-                }
-            }
-        }
+        let worst = worst_position_gap(&ws, &generated, &x, f, t);
         assert!(
             worst < 1e-3,
             "zero head {zero_head}: training forward and generation differ by {worst} m"
