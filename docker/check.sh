@@ -66,7 +66,10 @@ step "installing podman, debootstrap, SUMO and the bridge's packages (only what 
 # Debian's default CNI backend podman disables DNS on internal networks, "dns_enabled": false,
 # and the sumo service could not resolve `server`). catatonit: the pause binary from which
 # podman builds the infra image of a kube-play pod ("finding pause binary" without it).
-pkgs=(podman buildah debootstrap runc netavark aardvark-dns catatonit python3-venv python3-yaml)
+# iptables: netavark writes a network's NAT and firewall rules with it, and Debian's podman only
+# suggests it: without it no container on a compose network starts ("netavark: No such file or
+# directory (os error 2)", measured on a fresh machine, 2026-12-22).
+pkgs=(podman buildah debootstrap runc netavark aardvark-dns catatonit iptables python3-venv python3-yaml)
 missing=()
 for p in "${pkgs[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
