@@ -73,11 +73,57 @@ TWIN_SUFFIX = "@platoon"
 # W99, …) bounds a commanded speed by *its own* answer — min(learned, IDM) — so its commanded
 # vehicles run on a twin: the same vType on Krauss without dawdling.
 BOUNDING_MODELS = {"Krauss", "KraussOrig1", "KraussPS", "KraussX", "SKOrig"}
+# Models whose own speed is lowered at random each step by their imperfection, by up to
+# sigma·accel·dt (Krauss's dawdling, MSCFModel_Krauss::dawdle2). SUMO's own speed
+# (getSpeedWithoutTraCI) carries that draw: below the commanded result by less than it, it is
+# not a request of the lane changer (measured on SUMO's A10 motorway, default Krauss cars with
+# sigma 0.5: 84 % of the commands were handed to SUMO's dawdling model as "lane-change yields").
+DAWDLING_MODELS = BOUNDING_MODELS
+
+
+def _model_of(el: ET.Element, default: str) -> str:
+    """The car-following model a ``<vType>`` element names (attribute or child), else
+    ``default``."""
+    model = el.get("carFollowModel")
+    if model is None:
+        cf = [c for c in el if c.tag.startswith("carFollowing-")]
+        model = cf[0].tag.split("-", 1)[1] if cf else default
+    return model
+
+
+def default_model(cfg: Path, sumo_args: list[str] | None) -> str:
+    """The model of a vType that names none: ``--default.carfollowmodel`` in ``sumo_args``,
+    else in the configuration, else SUMO's Krauss."""
+    args = list(sumo_args or [])
+    for i, a in enumerate(args[:-1]):
+        if a == "--default.carfollowmodel":
+            return args[i + 1]
+    return _cfg_value(cfg, "default.carfollowmodel") or "Krauss"
+
+
+def vtype_models(cfg: Path, default: str) -> dict[str, str]:
+    """vType id → car-following model, for the vTypes of the configuration's route and
+    additional files (SUMO's built-in types, not listed, run on ``default``)."""
+    out = {}
+    for el in _vtype_elements(cfg):
+        out.setdefault(el.get("id"), _model_of(el, default))
+    return out
 
 
 def _cfg_files(cfg: Path, key: str) -> list[Path]:
     v = _cfg_value(cfg, key)
     return [(cfg.parent / f.strip()).resolve() for f in (v or "").split(",") if f.strip()]
+
+
+def _vtype_elements(cfg: Path):
+    """Every ``<vType>`` element of the configuration's additional and route files, in SUMO's
+    load order (a file that does not parse is skipped: SUMO reports it itself)."""
+    for f in _cfg_files(cfg, "additional-files") + _cfg_files(cfg, "route-files"):
+        try:
+            root = ET.parse(f).getroot()
+        except (OSError, ET.ParseError):
+            continue
+        yield from root.iter("vType")
 
 
 def write_twins(cfg: Path, vtypes: set[str] | None, out: Path) -> dict[str, str]:
@@ -89,40 +135,31 @@ def write_twins(cfg: Path, vtypes: set[str] | None, out: Path) -> dict[str, str]
     on its own vType."""
     import copy
     twins, els = {}, []
-    for f in _cfg_files(cfg, "additional-files") + _cfg_files(cfg, "route-files"):
-        try:
-            root = ET.parse(f).getroot()
-        except (OSError, ET.ParseError):
-            continue   # SUMO reports a broken file itself
-        for el in root.iter("vType"):
-            tid = el.get("id")
-            if (vtypes is not None and tid not in vtypes) or tid in twins:
-                continue
-            model = el.get("carFollowModel")
-            if model is None:
-                cf = [c for c in el if c.tag.startswith("carFollowing-")]
-                model = cf[0].tag.split("-", 1)[1] if cf else "Krauss"
-            if model in BOUNDING_MODELS:
-                continue
-            t = copy.deepcopy(el)
-            for c in [c for c in t if c.tag.startswith("carFollowing-")]:
-                t.remove(c)
-            t.set("id", tid + TWIN_SUFFIX)
-            t.set("carFollowModel", "Krauss")
-            t.set("sigma", "0")
-            for k in list(t.attrib):
-                if k in ("delta", "stepping", "adaptFactor", "adaptTime", "cc1", "cc2", "cc3",
-                         "cc4", "cc5", "cc6", "cc7", "cc8", "cc9", "tmp1", "tmp2", "tmp3",
-                         "tmp4", "tmp5", "speedControlGain", "gapClosingControlGainSpeed",
-                         "gapClosingControlGainSpace", "gapControlGainSpeed", "gapControlGainSpace",
-                         "collisionAvoidanceGainSpeed", "collisionAvoidanceGainSpace",
-                         "collisionAvoidanceOverride", "security", "estimation", "k", "phi",
-                         "taulast", "epsilon", "sigmaerror", "jerkmax", "treaction", "tpreview",
-                         "tPersDrive", "tPersEstimate", "vehdynamics", "maxvehpreview",
-                         "dawdleFactor"):
-                    del t.attrib[k]
-            twins[tid] = tid + TWIN_SUFFIX
-            els.append(t)
+    for el in _vtype_elements(cfg):
+        tid = el.get("id")
+        if (vtypes is not None and tid not in vtypes) or tid in twins:
+            continue
+        if _model_of(el, "Krauss") in BOUNDING_MODELS:
+            continue
+        t = copy.deepcopy(el)
+        for c in [c for c in t if c.tag.startswith("carFollowing-")]:
+            t.remove(c)
+        t.set("id", tid + TWIN_SUFFIX)
+        t.set("carFollowModel", "Krauss")
+        t.set("sigma", "0")
+        for k in list(t.attrib):
+            if k in ("delta", "stepping", "adaptFactor", "adaptTime", "cc1", "cc2", "cc3",
+                     "cc4", "cc5", "cc6", "cc7", "cc8", "cc9", "tmp1", "tmp2", "tmp3",
+                     "tmp4", "tmp5", "speedControlGain", "gapClosingControlGainSpeed",
+                     "gapClosingControlGainSpace", "gapControlGainSpeed", "gapControlGainSpace",
+                     "collisionAvoidanceGainSpeed", "collisionAvoidanceGainSpace",
+                     "collisionAvoidanceOverride", "security", "estimation", "k", "phi",
+                     "taulast", "epsilon", "sigmaerror", "jerkmax", "treaction", "tpreview",
+                     "tPersDrive", "tPersEstimate", "vehdynamics", "maxvehpreview",
+                     "dawdleFactor"):
+                del t.attrib[k]
+        twins[tid] = tid + TWIN_SUFFIX
+        els.append(t)
     if twins:
         root = ET.Element("additional")
         root.extend(els)
@@ -152,7 +189,7 @@ def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None
         sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS, count_calls=count_calls)
         try:
             res = _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record,
-                       leader_length_as, twins)
+                       leader_length_as, twins, default_model(cfg, sumo_args))
             res.sumo_calls = sumo.calls
             return res
         finally:
@@ -161,17 +198,9 @@ def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None
 
 def _marked_vtypes(cfg: Path) -> set[str]:
     """The vTypes of the configuration's files with ``<param key="platoon.driven" value="true"/>``."""
-    out = set()
-    for f in _cfg_files(cfg, "additional-files") + _cfg_files(cfg, "route-files"):
-        try:
-            root = ET.parse(f).getroot()
-        except (OSError, ET.ParseError):
-            continue
-        for el in root.iter("vType"):
+    return {el.get("id") for el in _vtype_elements(cfg)
             if any(p.get("key") == "platoon.driven" and p.get("value", "").lower() == "true"
-                   for p in el.iter("param")):
-                out.add(el.get("id"))
-    return out
+                   for p in el.iter("param"))}
 
 
 class _LaneInfo:
@@ -313,7 +342,8 @@ class _Getters:
         return out
 
 
-def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as, twins):
+def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as, twins,
+         cf_default):
     import traci.constants as tc
     V, S, T, L = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype, sumo.t.lane
     E, TL = sumo.t.edge, sumo.t.trafficlight
@@ -368,6 +398,19 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     idmap = IdMap()
     no_leader_length = session.model.default_leader_length_m if session is not None else 0.0
     vtype_params = _Types(T)
+    models = vtype_models(cfg, cf_default)
+    yield_tol: dict[str, float] = {}   # vType → how much lower SUMO's own speed must be
+
+    def yield_tolerance(tid: str) -> float:
+        """YIELD_TOLERANCE, plus the most a dawdling vType's imperfection lowers its own speed
+        in one step (a commanded twin does not dawdle)."""
+        t = yield_tol.get(tid)
+        if t is None:
+            t = YIELD_TOLERANCE
+            if tid not in twins and models.get(tid, cf_default) in DAWDLING_MODELS:
+                t += T.getImperfection(tid) * vtype_params.get(tid)[0] * dt
+            yield_tol[tid] = t
+        return t
     ctrl: dict[str, None] = {}      # driven vehicles now in the network (insertion order)
     watched: dict[str, None] = {}   # vehicles of the observed vTypes now in the network
     ended: list[int] = []
@@ -527,7 +570,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     size = change_size_bin(abs(v - cmd))
                     res.sumo_changed_by_size[size] = res.sumo_changed_by_size.get(size, 0) + 1
                 own = sub[vid].get(tc.VAR_SPEED_WITHOUT_TRACI, v)
-                if 0.0 <= own < v - YIELD_TOLERANCE:
+                if 0.0 <= own < v - yield_tolerance(type_of[vid]):
                     yielding[vid] = cmd
                     yield_until[vid] = now + YIELD_HOLD_S
             for vid in [x for x in yielding if x not in commanded]:

@@ -272,7 +272,7 @@ class Scenarios(unittest.TestCase):
         # A 3x3 grid of signalised junctions with sidewalks and pedestrian crossings, persons
         # walking (randomTrips --pedestrians), cars and trucks driven: turning vehicles must wait
         # for persons on the crossing in their way. Before the bridge looked at crossings the
-        # driven cars ran into 26 persons where SUMO's own cars ran into 9.
+        # driven cars ran into 26 persons where SUMO's own cars ran into 9 (seed 42).
         d = tmpdir("peds")
         net = self.generated_grid(d / "p.net.xml", 3, 200, 1, "--sidewalks.guess",
                                   "--crossings.guess")
@@ -292,10 +292,21 @@ class Scenarios(unittest.TestCase):
 </configuration>
 """)
         cfg = str(d / "p.sumocfg")
-        learned = self.run_scenario(cfg)
-        sumo = self.run_scenario(cfg, "--sumo-only")
-        self.assertGreater(learned["driven_vehicles"], 100)
-        self.assertLessEqual(learned["collisions"], sumo["collisions"], learned["collision_events"])
+        # SUMO 1.15's own cars run into persons on crossings too, and how often depends on the
+        # seed (2-12 collisions over seeds 1-5 here): one run against one run compares two draws.
+        # The null test's rule instead: over the same five seeds, the driven runs' mean within
+        # SUMO alone's mean plus its own spread over the seeds (one-sided: fewer is no fault).
+        learned, sumo = [], []
+        for seed in range(1, 6):
+            learned.append(self.run_scenario(cfg, "--seed", str(seed)))
+            sumo.append(self.run_scenario(cfg, "--sumo-only", "--seed", str(seed)))
+            self.assertGreater(learned[-1]["driven_vehicles"], 100)
+        ours = [s["collisions"] for s in learned]
+        theirs = [s["collisions"] for s in sumo]
+        spread = max(theirs) - min(theirs)
+        self.assertLessEqual(sum(ours) / 5, sum(theirs) / 5 + spread,
+                             f"driven {ours} against SUMO alone {theirs}: "
+                             f"{[s['collision_events'] for s in learned]}")
 
     def test_exiting_vehicles_reach_the_off_ramp(self):
         # 30 % of the cars leave by an exit from the rightmost of 3 lanes: those on the other
