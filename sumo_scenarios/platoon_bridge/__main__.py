@@ -1,4 +1,5 @@
-"""``python3 -m platoon_bridge {replay,scenario,regress,stubs}`` (PYTHONPATH=sumo_scenarios)."""
+"""``python3 -m platoon_bridge COMMAND`` (PYTHONPATH=sumo_scenarios; installed: ``platoon-bridge``),
+COMMAND one of replay, scenario, suite, null, compare, probe, regress, bench, stubs."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ from .errors import BridgeError, UsageError
 
 # The shipped models the commands serve when ``--spawn-server`` names none: the paper's
 # Int-LSTM (I-80) for the replays and the regression gate, the drop-in model (every source, a
-# residual on IDM: README, "The drop-in model") for scenarios, the suite and the bench.
+# residual on IDM: README, "The drop-in model") for scenarios, the suite, compare, probe and the
+# bench.
 PAPER_MODEL = "int-lstm"
 DROP_IN_MODEL = "drop-in-residual"
 
@@ -113,6 +115,16 @@ def _design_args(p) -> None:
                         "is not a safe-speed bound (IDM, ACC, ...) run on a Krauss twin without "
                         "dawdling, so that the model may follow closer than that model would "
                         "(measured: SUMO's lane changing then differs; off by default)")
+
+
+def _seeds_args(p, seeds: int, runs: str, name: str) -> None:
+    """--seeds, --seed, --end and --out of the commands that run SUMO alone over seeds."""
+    p.add_argument("--seeds", type=int, default=seeds,
+                   help=f"{runs}, seeds SEED.. (default %(default)s)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--end", type=float, help="simulated seconds (default: the config's end)")
+    p.add_argument("--out", type=Path, required=True,
+                   help=f"folder for {name}.md, {name}.json and SUMO's output files")
 
 
 def _load_windows(a):
@@ -220,6 +232,16 @@ def cmd_suite(a) -> int:
 def cmd_null(a) -> int:
     from . import nulltest
     return nulltest.run(a, _session)
+
+
+def cmd_compare(a) -> int:
+    from . import compare
+    return compare.run(a, _session)
+
+
+def cmd_probe(a) -> int:
+    from . import probe
+    return probe.run(a, _session)
 
 
 def cmd_regress(a) -> int:
@@ -352,12 +374,46 @@ def parser() -> argparse.ArgumentParser:
     n.add_argument("--design", choices=("sumo",), default="sumo",
                    help="the bridge's design (the only one; see scenario --help)")
     n.add_argument("--twin", action="store_true", help="bounding twins (see scenario --help)")
-    n.add_argument("--seeds", type=int, default=5, help="SUMO-alone runs, seeds SEED.. (default 5)")
-    n.add_argument("--seed", type=int, default=1)
-    n.add_argument("--end", type=float, help="simulated seconds (default: the config's end)")
-    n.add_argument("--out", type=Path, required=True,
-                   help="folder for null.md, null.json and SUMO's output files")
+    _seeds_args(n, 5, "SUMO-alone runs", "null")
     n.set_defaults(func=cmd_null)
+
+    c = sub.add_parser("compare", help="a served model against SUMO alone on SUMO's own "
+                                       "statistic-output and tripinfo-output, over the same "
+                                       "seeds, side by side, for any .sumocfg")
+    _server_args(c, DROP_IN_MODEL)
+    c.add_argument("--config", required=True, help="`ring`, `onramp` (shipped) or a .sumocfg path")
+    c.add_argument("--vtypes", help="comma-separated vType ids driven by the server, or '*' for "
+                                    "every vType (default: the vTypes marked <param "
+                                    "key=\"platoon.driven\" value=\"true\"/>; every vType when "
+                                    "none is marked)")
+    _design_args(c)
+    _seeds_args(c, 3, "runs of each", "compare")
+    c.set_defaults(func=cmd_compare)
+
+    pr = sub.add_parser("probe", help="a served model's steady-following response (a leader at "
+                                      "the vehicle's own speed) over a grid of speeds and "
+                                      "spacings, beside IDM with the same vehicle")
+    _server_args(pr, DROP_IN_MODEL)
+    pr.add_argument("--speeds", default="5,10,15,20,25,30", help="m/s (default %(default)s)")
+    pr.add_argument("--spacings", default="10,20,30,40,50,60,80,100",
+                    help="front-to-front m (default %(default)s)")
+    pr.add_argument("--hold", type=float, default=20.0, metavar="S",
+                    help="seconds held in each situation before the answer is read (default "
+                         "%(default)s)")
+    pr.add_argument("--dt", type=float, default=0.5, help="step length s (default %(default)s)")
+    v = pr.add_argument_group("the vehicle (default: SUMO's default passenger car)")
+    v.add_argument("--accel", type=float, default=2.6)
+    v.add_argument("--decel", type=float, default=4.5)
+    v.add_argument("--emergency-decel", type=float, default=9.0)
+    v.add_argument("--vehicle-min-gap", type=float, default=2.5, metavar="M",
+                   help="the vType's minGap (default %(default)s)")
+    v.add_argument("--tau", type=float, default=1.0)
+    v.add_argument("--length", type=float, default=5.0, help="the leader's length")
+    v.add_argument("--allowed", type=float, default=30.0, metavar="MPS",
+                   help="the allowed speed (the vType's max speed × speed factor, the lane's "
+                        "limit; IDM's v0; default %(default)s)")
+    pr.add_argument("--out", type=Path, help="folder for probe.md and probe.json")
+    pr.set_defaults(func=cmd_probe)
 
     g = sub.add_parser("regress", help="replay and compare with a baseline metrics file; "
                                        "exit 1 on regression")

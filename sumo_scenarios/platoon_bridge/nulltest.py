@@ -39,10 +39,12 @@ REL_TOL = 0.03
 INFORMATIVE = ("tripinfo rows", "mean route length m", "mean depart delay s")
 
 
-def read_statistics(path: Path) -> dict[str, float]:
+def read_statistics(path: Path, measures=MEASURES) -> dict[str, float]:
+    """``measures`` ((label, element, attribute) triples) of one ``statistic-output`` file (0
+    where SUMO wrote none)."""
     root = ET.parse(path).getroot()
     out = {}
-    for label, el, attr in MEASURES:
+    for label, el, attr in measures:
         e = root.find(el)
         out[label] = float(e.get(attr)) if e is not None and e.get(attr) is not None else 0.0
     return out

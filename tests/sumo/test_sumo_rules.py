@@ -41,6 +41,18 @@ def generated(d: Path, period: str, *netgenerate: str) -> Path:
     return cfg
 
 
+def straight_road(d: Path, length_m: int, speed: str) -> None:
+    """``d``/net.net.xml: one straight one-lane edge ``ab`` of ``length_m`` m at ``speed`` m/s."""
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "n.nod.xml").write_text(f'<nodes><node id="a" x="0" y="0"/>'
+                                 f'<node id="b" x="{length_m}" y="0"/></nodes>')
+    (d / "n.edg.xml").write_text(f'<edges><edge id="ab" from="a" to="b" numLanes="1" '
+                                 f'speed="{speed}"/></edges>')
+    p = subprocess.run(["netconvert", "-n", "n.nod.xml", "-e", "n.edg.xml", "-o", "net.net.xml",
+                        "--no-warnings"], cwd=d, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+
+
 class NullTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -75,6 +87,58 @@ class NullTest(unittest.TestCase):
         self.null(generated(tmpdir("null-prio-net"), "1.0", "--rand", "--rand.iterations", "40",
                             "--seed", "5", "--default.lanenumber", "1", "--default.speed", "16.67",
                             "--default-junction-type", "priority"), "priority")
+
+
+class Compare(unittest.TestCase):
+    """``compare``: the drop-in model against the ``sumo`` program alone, on SUMO's own outputs,
+    over the same seeds, on a network nobody marked (every vType driven)."""
+
+    def test_compare_on_a_signalised_grid(self):
+        cfg = generated(tmpdir("compare-grid-net"), "1.0", "--grid", "--grid.number", "3",
+                        "--grid.length", "200", "--default.lanenumber", "2",
+                        "--default-junction-type", "traffic_light")
+        out = tmpdir("compare-grid")
+        srv = LocalServer(model="drop-in-residual", binary=binary()).start()
+        try:
+            p = run_bridge("compare", "--config", str(cfg), "--server", srv.address,
+                           "--seeds", "2", "--end", "300", "--out", str(out))
+        finally:
+            srv.stop()
+        print(f"\ncompare:\n{p.stdout.strip()}", file=sys.stderr)
+        self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
+        r = json.loads((out / "compare.json").read_text())
+        self.assertEqual(r["model"], "drop-in-residual")
+        self.assertEqual(r["seeds"], [1, 2])
+        self.assertEqual(r["driven_vtypes"], ["DEFAULT_VEHTYPE"], "none marked: every vType")
+        for s in r["model_summaries"]:
+            self.assertGreater(s["commanded_vehicle_steps"], 500)
+            self.assertGreater(s["learned_vehicle_steps"], 0)
+        by = {row["measure"]: row for row in r["rows"]}
+        for run in ("alone", "model"):
+            for seed_row in r["per_seed"][run]:
+                self.assertGreater(seed_row["inserted"], 100)
+                self.assertGreater(seed_row["trips (arrived)"], 50)
+        # The two SUMO outputs agree: statistic-output's trips are tripinfo-output's rows.
+        for run in ("alone", "model"):
+            for seed, seed_row in zip(r["seeds"], r["per_seed"][run]):
+                rows = (out / f"{run}-{seed}.tripinfo.xml").read_text().count("<tripinfo ")
+                self.assertEqual(seed_row["trips (arrived)"], rows)
+        t = by["mean time loss s"]
+        alone = [x["mean time loss s"] for x in r["per_seed"]["alone"]]
+        self.assertAlmostEqual(t["alone_mean"], sum(alone) / 2)
+        self.assertAlmostEqual(t["difference_pct"],
+                               100 * (t["model_mean"] - t["alone_mean"]) / t["alone_mean"])
+        self.assertEqual(t["within"], abs(t["model_mean"] - t["alone_mean"]) <= t["tolerance"])
+        self.assertIn("| mean time loss s |", (out / "compare.md").read_text())
+        # SUMO alone is the `sumo` program; the bridge observing the same run (--sumo-only,
+        # libsumo) sees the same traffic: observing changes nothing.
+        obs = tmpdir("compare-grid-observed")
+        p = run_bridge("scenario", "--config", str(cfg), "--sumo-only", "--vtypes", "*",
+                       "--seed", "1", "--end", "300", "--out", str(obs))
+        self.assertEqual(p.returncode, 0, p.stderr[-3000:])
+        s = json.loads((obs / "summary.json").read_text())
+        self.assertEqual(s["departed"], r["per_seed"]["alone"][0]["inserted"])
+        self.assertEqual(s["arrived"], r["per_seed"]["alone"][0]["trips (arrived)"])
 
 
 class Shares(unittest.TestCase):
@@ -112,13 +176,7 @@ class Shares(unittest.TestCase):
     def lone_car(self) -> str:
         """One driven car alone on a straight 3 km road: a free road all the way."""
         d = tmpdir("lone-car")
-        (d / "n.nod.xml").write_text('<nodes><node id="a" x="0" y="0"/>'
-                                     '<node id="b" x="3000" y="0"/></nodes>')
-        (d / "n.edg.xml").write_text('<edges><edge id="ab" from="a" to="b" numLanes="1" '
-                                     'speed="25"/></edges>')
-        p = subprocess.run(["netconvert", "-n", "n.nod.xml", "-e", "n.edg.xml", "-o",
-                            "net.net.xml", "--no-warnings"], cwd=d, capture_output=True, text=True)
-        self.assertEqual(p.returncode, 0, p.stderr)
+        straight_road(d, 3000, "25")
         (d / "r.rou.xml").write_text(
             '<routes><vType id="car" accel="2.6" decel="4.5"><param key="platoon.driven" '
             'value="true"/></vType><route id="r" edges="ab"/><vehicle id="v" type="car" '
@@ -144,6 +202,31 @@ class Shares(unittest.TestCase):
         self.assertEqual(t["out_of_domain_vehicle_steps"] + t["blended_vehicle_steps"]
                          + t["free_road_vehicle_steps"], 0)
         self.assertGreater(t["learned_vehicle_steps"], 0.7 * t["driven_vehicle_steps"])
+
+    def test_dawdling_is_not_a_lane_change_request(self):
+        # A driven platoon of SUMO-default Krauss cars (sigma 0.5: each step SUMO's own speed is
+        # cut at random by up to sigma·accel·dt) behind a slower car that stops twice on a
+        # one-lane road (the platoon queues behind it, where SUMO's safe speed binds): no lane to
+        # change to, no junction, so nothing SUMO's lane changer could ask for. SUMO's own
+        # speed less its dawdling draw is never below the commanded result: the model drives
+        # every command. (Read without the draw, SUMO's own speed handed 3,881 of the 5,598
+        # commands here to the dawdling model, and 84 % on SUMO's A10 motorway.)
+        d = tmpdir("dawdling")
+        straight_road(d, 4000, "25")
+        (d / "r.rou.xml").write_text(
+            '<routes><vType id="slow" maxSpeed="8" sigma="0"/><vType id="car" sigma="0.5">'
+            '<param key="platoon.driven" value="true"/></vType><route id="r" edges="ab"/>'
+            '<vehicle id="lead" type="slow" route="r" depart="0" departSpeed="8">'
+            '<stop lane="ab_0" endPos="600" duration="30"/><stop lane="ab_0" endPos="1200" '
+            'duration="30"/></vehicle>'
+            '<flow id="f" type="car" route="r" begin="2" end="40" period="4" departSpeed="8"/>'
+            '</routes>')
+        (d / "run.sumocfg").write_text(
+            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
+            '</input><time><end value="300"/><step-length value="0.5"/></time></configuration>')
+        t = self.scenario(str(d / "run.sumocfg"))
+        self.assertGreater(t["commanded_vehicle_steps"], 1000)
+        self.assertEqual(t["safety_changed_by_cause"]["sumo_lane_change_or_rule"], 0)
 
     def test_a_freeway_leaves_the_domain_by_speed(self):
         # The shipped model knows congested I-80 (speeds up to 14.3 m/s, a 3.6 m/s margin;

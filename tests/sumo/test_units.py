@@ -13,13 +13,14 @@ from platoon_bridge.client import IdMap
 
 class Units(unittest.TestCase):
     def test_spawn_server_alone_serves_the_shipped_default(self):
-        """`--spawn-server` naming no model: the drop-in model for scenarios, the suite and the
-        bench, the paper's Int-LSTM for replays and the regression gate; both shipped."""
+        """`--spawn-server` naming no model: the drop-in model for scenarios, the suite, compare
+        and the bench, the paper's Int-LSTM for replays and the regression gate; both shipped."""
         from pathlib import Path
 
         from platoon_bridge.__main__ import DROP_IN_MODEL, PAPER_MODEL, parser
         p = parser()
         for cmd, want in (("scenario --config ring", DROP_IN_MODEL), ("suite", DROP_IN_MODEL),
+                          ("compare --config ring", DROP_IN_MODEL), ("probe", DROP_IN_MODEL),
                           ("bench", DROP_IN_MODEL), ("replay", PAPER_MODEL),
                           ("regress", PAPER_MODEL), ("null --config ring", "sumo-idm")):
             a = p.parse_args([*cmd.split(), "--spawn-server", "--out", "x"])
@@ -133,3 +134,44 @@ class Units(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class Probe(unittest.TestCase):
+    """``probe`` on a served model whose answer is known: the paper's IDM (``idm``: a 1.4, b
+    2.0, v0 30, s0 2, T 1.5) probed with that very vehicle must answer IDM's steady-following
+    acceleration, bounded by the vehicle's decel — the probe's own IDM column; and the drop-in
+    model's row comes back for every grid point."""
+
+    def run_probe(self, model: str) -> dict:
+        from platoon_bridge.server import LocalServer
+        out = tmpdir(f"probe-{model}")
+        srv = LocalServer(model=model, binary=binary()).start()
+        try:
+            p = run_bridge("probe", "--server", srv.address, "--accel", "1.4", "--decel", "2.0",
+                           "--vehicle-min-gap", "2", "--tau", "1.5", "--length", "4.7",
+                           "--allowed", "30", "--speeds", "5,15,25", "--spacings",
+                           "20,40,60,90", "--out", str(out))
+        finally:
+            srv.stop()
+        self.assertEqual(p.returncode, 0, p.stderr[-3000:])
+        import json
+        return json.loads((out / "probe.json").read_text())
+
+    def test_probe_of_idm_is_idm(self):
+        r = self.run_probe("idm")
+        self.assertEqual(len(r["rows"]), 12)
+        for row in r["rows"]:
+            v, s = row["speed_mps"], row["spacing_m"]
+            want = 1.4 * (1 - (v / 30) ** 4 - ((2 + 1.5 * v) / (s - 4.7)) ** 2)
+            self.assertAlmostEqual(row["idm_mps2"], min(max(want, -2.0), 1.4), places=9)
+            self.assertAlmostEqual(row["model_mps2"], row["idm_mps2"], places=4, msg=row)
+            self.assertEqual(row["model_weight"], 1.0)
+
+    def test_probe_of_the_drop_in_model(self):
+        r = self.run_probe("drop-in-residual")
+        self.assertEqual(r["model"], "drop-in-residual")
+        self.assertEqual(sorted({(x["speed_mps"], x["spacing_m"]) for x in r["rows"]}),
+                         sorted((v, s) for v in (5.0, 15.0, 25.0) for s in (20.0, 40.0, 60.0, 90.0)))
+        for row in r["rows"]:
+            self.assertLessEqual(row["model_mps2"], 1.4 + 1e-9)
+            self.assertGreaterEqual(row["model_mps2"], -2.0 - 1e-9)
