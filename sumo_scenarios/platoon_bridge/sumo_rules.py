@@ -76,8 +76,9 @@ BOUNDING_MODELS = {"Krauss", "KraussOrig1", "KraussPS", "KraussX", "SKOrig"}
 # Models whose own speed is lowered at random each step by their imperfection, by up to
 # sigma·accel·dt (Krauss's dawdling, MSCFModel_Krauss::dawdle2). SUMO's own speed
 # (getSpeedWithoutTraCI) carries that draw: below the commanded result by less than it, it is
-# not a request of the lane changer (measured on SUMO's A10 motorway, default Krauss cars with
-# sigma 0.5: 84 % of the commands were handed to SUMO's dawdling model as "lane-change yields").
+# not a request of the lane changer (measured on SUMO's A10 motorway, Krauss cars and trucks
+# with sigma 0.8: 84 % of the commands were handed to SUMO's dawdling model as "lane-change
+# yields"; the shipped off-ramp's default cars, sigma 0.5: 85 %).
 DAWDLING_MODELS = BOUNDING_MODELS
 
 
