@@ -26,7 +26,7 @@ from .errors import EXIT_OK, SumoError, UsageError
 from .nulltest import REL_TOL, read_statistics
 from .output import write_atomically
 from .sim import NEUTRAL_FLAGS, sumo_binary
-from .sumo_rules import _marked_vtypes
+from .sumo_rules import marked_vtypes
 
 # (label, statistic-output element, attribute): every measure SUMO 1.15 writes there.
 MEASURES = (
@@ -134,9 +134,9 @@ def run(a, open_session) -> int:
     if a.seeds < 1:
         raise UsageError(f"--seeds {a.seeds}: at least one seed")
     a.out.mkdir(parents=True, exist_ok=True)
-    end = a.end if a.end is not None else float(scenario._cfg_value(cfg, "end") or 3600.0)
+    end = scenario.run_end(cfg, a.end)
     vtypes = [s for s in (a.vtypes or "").split(",") if s]
-    if not vtypes and not _marked_vtypes(cfg):
+    if not vtypes and not marked_vtypes(cfg):
         vtypes = ["*"]   # a network nobody marked (any public one): every vType is driven
     seeds = list(range(a.seed, a.seed + a.seeds))
     alone, alone_types, alone_wall = [], [], []

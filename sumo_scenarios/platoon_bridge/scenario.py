@@ -142,6 +142,15 @@ def step_length(cfg: Path) -> float:
     return float(v) if v else 1.0
 
 
+def run_end(cfg: Path, end: float | None = None) -> float:
+    """The simulated end of a run: ``end`` if given, else the configuration's, else 3600 s (a
+    configuration without one would otherwise run until its last vehicle left)."""
+    if end is not None:
+        return end
+    v = _cfg_value(cfg, "end")
+    return float(v) if v else 3600.0
+
+
 @dataclass
 class ScenarioResult:
     config: Path

@@ -20,7 +20,8 @@ the vehicle through every step). Who drives the step:
   stopped (a command would replace SUMO's stop speed); on the lanes of a merge
   (``_LaneInfo.merge_zone``: its lane changer slows and speeds vehicles there, which a command
   replaces); and, for at least ``YIELD_HOLD_S``, wherever SUMO's own speed
-  (``getSpeedWithoutTraCI``: its lane changer's request) was below the commanded result.
+  (``getSpeedWithoutTraCI``: its lane changer's request) was below the commanded result by
+  more than a dawdling vType's random imperfection can lower it in one step.
 
 The server's drop-in frame is ``simulator_keeps_safety``: domain, blend, fallback and the vehicle's
 accel, decel and allowed speed are the server's; the safe speed, signals, right of way and stops
@@ -51,7 +52,7 @@ from .controller import ServerDriver
 from .errors import UsageError
 from .scenario import (FREE_GAP, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES, STOP_BELOW,
                        ScenarioResult, _cfg_value, _loop_offsets, _Types, change_size_bin,
-                       domain_ranges, limiting_input, measure_step, vtype_steppings)
+                       domain_ranges, limiting_input, measure_step, run_end, vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
 
 COMMAND_TOLERANCE = 1e-6  # m/s between commanded and resulting speed before SUMO "changed" it
@@ -127,20 +128,22 @@ def _vtype_elements(cfg: Path):
         yield from root.iter("vType")
 
 
-def write_twins(cfg: Path, vtypes: set[str] | None, out: Path) -> dict[str, str]:
+def write_twins(cfg: Path, vtypes: set[str] | None, out: Path,
+                cf_default: str = "Krauss") -> dict[str, str]:
     """Writes ``out``, an additional file with a bounding twin of each vType of ``vtypes`` (None:
     every vType of the files) that
     runs on a non-Krauss model (read from the configuration's route and additional files): the
     same attributes and parameters, ``carFollowModel="Krauss" sigma="0"``. Returns vType → twin
     id. A commanded vehicle runs on its twin; SUMO's own model drives it (free road, junctions)
-    on its own vType."""
+    on its own vType. A vType that names no model runs on ``cf_default`` (SUMO's
+    ``--default.carfollowmodel``)."""
     import copy
     twins, els = {}, []
     for el in _vtype_elements(cfg):
         tid = el.get("id")
         if (vtypes is not None and tid not in vtypes) or tid in twins:
             continue
-        if _model_of(el, "Krauss") in BOUNDING_MODELS:
+        if _model_of(el, cf_default) in BOUNDING_MODELS:
             continue
         t = copy.deepcopy(el)
         for c in [c for c in t if c.tag.startswith("carFollowing-")]:
@@ -175,29 +178,29 @@ def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None
         sumo_args: list[str] | None = None, twin: bool = False,
         count_calls: bool = False) -> ScenarioResult:
     """Runs ``cfg`` (see :func:`platoon_bridge.scenario.run`)."""
-    cfg_end = _cfg_value(cfg, "end")
-    end = end if end is not None else (float(cfg_end) if cfg_end else 3600.0)
+    end = run_end(cfg, end)
+    cf_default = default_model(cfg, sumo_args)
     args = ["-c", str(cfg), "--seed", str(seed), "--end", repr(end), *(sumo_args or [])]
     log = log or (lambda msg: print(msg, file=sys.stderr))
     with tempfile.TemporaryDirectory(prefix="platoon-twins-") as tmp:
         twins = {}
         if session is not None and twin:
-            driven = None if vtypes == ["*"] else (set(vtypes) or _marked_vtypes(cfg))
-            twins = write_twins(cfg, driven, Path(tmp) / "twins.add.xml")
+            driven = None if vtypes == ["*"] else (set(vtypes) or marked_vtypes(cfg))
+            twins = write_twins(cfg, driven, Path(tmp) / "twins.add.xml", cf_default)
             if twins:
                 adds = [str(p) for p in _cfg_files(cfg, "additional-files")]
                 args += ["--additional-files", ",".join(adds + [str(Path(tmp) / "twins.add.xml")])]
         sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS, count_calls=count_calls)
         try:
             res = _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record,
-                       leader_length_as, twins, default_model(cfg, sumo_args))
+                       leader_length_as, twins, cf_default)
             res.sumo_calls = sumo.calls
             return res
         finally:
             sumo.close()
 
 
-def _marked_vtypes(cfg: Path) -> set[str]:
+def marked_vtypes(cfg: Path) -> set[str]:
     """The vTypes of the configuration's files with ``<param key="platoon.driven" value="true"/>``."""
     return {el.get("id") for el in _vtype_elements(cfg)
             if any(p.get("key") == "platoon.driven" and p.get("value", "").lower() == "true"
