@@ -259,6 +259,8 @@ def cmd_regress(a) -> int:
 
 def cmd_bench(a) -> int:
     from . import bench
+    if a.config:
+        return _bench_config(a)
     sizes = [int(x) for x in a.vehicles.split(",")]
     rows = bench.run(sizes, a.steps,
                      lambda: _session(a, "platoon_bridge bench", bench.STEP_S, drop_in=True),
@@ -280,6 +282,44 @@ def cmd_bench(a) -> int:
         a.out.mkdir(parents=True, exist_ok=True)
         from .output import write_atomically
         write_atomically(a.out / "bench.json", lambda f: f.write(json.dumps(rows, indent=2) + "\n"))
+    return errors.EXIT_OK
+
+
+def _bench_config(a) -> int:
+    """``bench --config``: a user's scenario, SUMO alone against the bridge (bench.run_config)."""
+    from . import bench, scenario
+    from .sumo_rules import marked_vtypes
+    cfg = scenario.resolve_config(a.config)
+    end = scenario.run_end(cfg, a.end)
+    vtypes = [s for s in (a.vtypes or "").split(",") if s]
+    if not vtypes and not marked_vtypes(cfg):
+        vtypes = ["*"]   # as compare: a network nobody marked has every vType driven
+    rows = bench.run_config(cfg, end, vtypes, a.seed,
+                            lambda: _session(a, f"platoon_bridge bench {cfg.name}",
+                                             scenario.step_length(cfg), drop_in=True),
+                            use_traci=a.traci)
+    print(f"{cfg.name}, {end:g} s, seed {a.seed}, one run each, this machine "
+          f"({rows[-1]['backend']}; vehicles departed {rows[-1]['departed']}):")
+    print(f"{'run':<44} {'wall s':>7} {'× sumo':>7} {'× in Py':>7}   {'SUMO steps':>10} "
+          f"{'reading+bridge':>14} {'gRPC':>6} {'applying':>8}")
+    for r in rows:
+        parts = "".join(f"{r[k]:>{w}.2f}" if k in r else " " * w
+                        for k, w in (("sumo_step_s", 13), ("read_s", 15), ("grpc_s", 7),
+                                     ("apply_s", 9)))
+        print(f"{r['run']:<44} {r['wall_s']:>7.2f} {r['x_sumo_program']:>6.2f}× "
+              f"{r['x_sumo_in_python']:>6.2f}×{parts}")
+    calls = rows[-1].get("sumo_calls_per_vehicle_step")
+    print("× sumo: over the `sumo` program's wall time; × in Py: over SUMO stepping alone in this "
+          "process (the bridge's backend, simulationStep only). Wall times include loading the "
+          "network; the server's start is not counted. The split is seconds summed over the run"
+          + (f"; {calls:.2f} Python calls into SUMO per vehicle-step (counted in a "
+             f"{bench.COUNTED_STEPS_CONFIG}-step run of its own)." if calls else "."))
+    if a.out:
+        a.out.mkdir(parents=True, exist_ok=True)
+        from .output import write_atomically
+        write_atomically(a.out / "bench.json", lambda f: f.write(json.dumps(
+            {"config": str(cfg), "end_s": end, "seed": a.seed, "vtypes": vtypes, "rows": rows},
+            indent=2) + "\n"))
     return errors.EXIT_OK
 
 
@@ -432,6 +472,15 @@ def parser() -> argparse.ArgumentParser:
     _server_args(b, DROP_IN_MODEL)
     b.add_argument("--vehicles", default="100,1000,5000")
     b.add_argument("--steps", type=int, default=200)
+    b.add_argument("--config", help="a user's scenario (.sumocfg) instead of the straight road: "
+                                    "the sumo program alone, SUMO stepping alone in Python (and "
+                                    "with the reads --sumo-only needs), scenario --sumo-only "
+                                    "and the server driving, one run each")
+    b.add_argument("--end", type=float, help="with --config: simulated seconds (default: the "
+                                             "config's end)")
+    b.add_argument("--vtypes", help="with --config: the driven vTypes (default: the marked "
+                                    "ones; every vType where none is marked)")
+    b.add_argument("--seed", type=int, default=42)
     b.add_argument("--out", type=Path)
     b.set_defaults(func=cmd_bench)
 

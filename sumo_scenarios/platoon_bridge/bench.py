@@ -8,6 +8,10 @@ vehicle ``getSpeed``, ``getLeader``, ``getAllowedSpeed`` and ``setSpeed``, one `
 the bridge's checks or measurements), so that the bridge's own share is told apart from what any
 Python co-simulation through libsumo and gRPC pays on this machine.
 
+``--config CFG`` (:func:`run_config`) measures a user's scenario instead, whole: the ``sumo``
+program, SUMO stepping alone in Python, the same with the five reads per vehicle that
+``--sumo-only`` needs and nothing else, ``--sumo-only`` and the server driving, one run each.
+
 The scenario: N cars (the paper's IDM as vType) spread over the 6 lanes of a straight road (12 km,
 longer for more than 2000 cars),
 all inserted at t = 0 at 20 m/s with 30 m spacing; ``--steps`` steps of ``STEP_S`` (0.5 s) after ``--warmup``.
@@ -31,6 +35,7 @@ _VTYPE = {"length": 4.7, "min_gap": 2.0, "accel": 1.4, "decel": 2.0, "emergency_
           "tau": 1.5}
 STEP_S = 0.5  # the bench scenario's step length (the shipped model's dt: one decision per step)
 COUNTED_STEPS = 20  # steps of the run whose calls into SUMO are counted
+COUNTED_STEPS_CONFIG = 300  # the same, for a user's scenario (``--config``)
 
 
 def build(tmp: Path, n: int, steps: int) -> Path:
@@ -153,4 +158,83 @@ def run(sizes: list[int], steps: int, session_factory, use_traci: bool = False, 
                      "sumo_calls_per_vehicle_step": (counted.sumo_calls / counted.vehicle_steps
                                                      if counted.vehicle_steps else None),
                      "collisions": len(drv.collisions), "backend": drv.backend})
+    return rows
+
+
+def libsumo_alone(cfg: Path, end: float, seed: int, use_traci: bool,
+                  read: bool = False) -> tuple[float, float]:
+    """SUMO running ``cfg`` in this process through the bridge's API (libsumo, or TraCI), with
+    nothing but ``simulationStep`` until ``end`` or the last vehicle left: (wall s with the
+    network's loading, wall s of the steps). With ``read``, each step also reads every vehicle
+    the way ``scenario --sumo-only`` must for its measures (speed, leader, allowed speed, lane,
+    lane position) and does nothing with it: the floor of any per-vehicle observer. The module
+    is imported first: loading the library is a cost of the process, not of a run."""
+    import importlib
+    importlib.import_module("traci" if use_traci else "libsumo")
+    t0 = time.perf_counter()
+    sumo = Sumo(["-c", str(cfg), "--seed", str(seed), "--end", repr(end)], use_traci=use_traci,
+                base_flags=NEUTRAL_FLAGS)
+    steps = 0.0
+    try:
+        S, V = sumo.t.simulation, sumo.t.vehicle
+        while S.getMinExpectedNumber() > 0 and S.getTime() < end - 1e-9:
+            t1 = time.perf_counter()
+            sumo.step()
+            steps += time.perf_counter() - t1
+            if read:
+                for vid in V.getIDList():
+                    (V.getSpeed(vid), V.getLeader(vid, scenario.LOOKAHEAD),
+                     V.getAllowedSpeed(vid), V.getLaneID(vid), V.getLanePosition(vid))
+    finally:
+        sumo.close()
+    return time.perf_counter() - t0, steps
+
+
+def run_config(cfg: Path, end: float, vtypes: list[str], seed: int, session_factory,
+               use_traci: bool = False) -> list[dict]:
+    """A user's scenario, five ways, one run each with the same seed: the ``sumo`` program
+    alone, SUMO in this process stepping alone (and with the reads ``--sumo-only`` needs, see
+    :func:`libsumo_alone`), ``scenario --sumo-only`` and ``scenario`` with the server driving
+    ``vtypes``. Per way: the wall time with the network's loading (what a
+    user waits for) and, for the two bridge runs, its split into SUMO's steps, reading SUMO and
+    the bridge's own work, the gRPC call and applying the speeds."""
+    from . import compare
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="platoon-bench.") as tmp:
+        _, _, wall = compare.sumo_alone(cfg, seed, end, Path(tmp))
+    rows.append({"run": "sumo program alone", "wall_s": wall})
+    wall, steps = libsumo_alone(cfg, end, seed, use_traci)
+    rows.append({"run": "SUMO alone in Python (simulationStep only)", "wall_s": wall,
+                 "sumo_step_s": steps})
+    wall, steps = libsumo_alone(cfg, end, seed, use_traci, read=True)
+    rows.append({"run": "the same + 5 getters per vehicle (reads only)", "wall_s": wall,
+                 "sumo_step_s": steps, "read_s": wall - steps})
+    for name, factory in (("scenario --sumo-only", None), ("scenario, server driving", session_factory)):
+        t0 = time.perf_counter()
+        if factory is None:
+            res = scenario.run(cfg, None, vtypes, end, use_traci=use_traci, seed=seed,
+                               record=False, log=lambda m: None)
+        else:
+            with factory() as s:
+                t0 = time.perf_counter()   # the server's start is not the run's
+                res = scenario.run(cfg, s, vtypes, end, use_traci=use_traci, seed=seed,
+                                   record=False, log=lambda m: None)
+        wall = time.perf_counter() - t0
+        ph = [sum(p[i] for p in res.phase_s) for i in range(4)]
+        rows.append({"run": name, "wall_s": wall, "sumo_step_s": ph[0], "read_s": ph[1],
+                     "grpc_s": ph[2], "apply_s": ph[3], "vehicle_steps": res.vehicle_steps,
+                     "driven_vehicle_steps": res.driven_vehicle_steps,
+                     "departed": res.departed, "backend": res.backend})
+    base, inproc = rows[0]["wall_s"], rows[1]["wall_s"]
+    for r in rows:
+        r["x_sumo_program"] = r["wall_s"] / base if base else None
+        r["x_sumo_in_python"] = r["wall_s"] / inproc if inproc else None
+    # Python calls into SUMO per vehicle-step, counted in a short run of its own (counting
+    # costs time: kept out of the timed ones).
+    with session_factory() as s:
+        counted = scenario.run(cfg, s, vtypes, min(end, COUNTED_STEPS_CONFIG * scenario.step_length(cfg)),
+                               use_traci=use_traci, seed=seed, record=False,
+                               log=lambda m: None, count_calls=True)
+    rows[-1]["sumo_calls_per_vehicle_step"] = (counted.sumo_calls / counted.vehicle_steps
+                                               if counted.vehicle_steps else None)
     return rows

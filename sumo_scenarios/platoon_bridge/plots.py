@@ -86,10 +86,16 @@ def have_matplotlib() -> bool:
     return importlib.util.find_spec("matplotlib") is not None
 
 
+# Up to this many samples the diagram draws each as a dot; beyond, a grid of mean speeds.
+DOTS_UP_TO = 200_000
+GRID_CELLS = (500, 250)   # time × position cells of that grid
+
+
 def time_space_png(samples: list[tuple[float, float, float]], t_end: float, x_len: float,
                    vmax: float, title: str = "", ylabel: str = "position (m)") -> bytes:
     """A time-space diagram as PNG (Debian's matplotlib): time to the right, position upwards,
-    each (t, x, v) sample a dot coloured by speed, with axes, units and a speed colour bar."""
+    each (t, x, v) sample a dot coloured by speed (above DOTS_UP_TO samples, each cell of a
+    GRID_CELLS grid coloured by its mean speed), with axes, units and a speed colour bar."""
     import io
 
     import matplotlib
@@ -98,9 +104,22 @@ def time_space_png(samples: list[tuple[float, float, float]], t_end: float, x_le
 
     fig, ax = plt.subplots(figsize=(10, 5.5), dpi=100)
     if samples:
-        t, x, v = zip(*samples)
-        sc = ax.scatter(t, x, c=v, s=1.2, cmap="RdYlGn", vmin=0.0, vmax=max(vmax, 1e-6),
-                        linewidths=0, rasterized=True)
+        # One float array, not three tuples: matplotlib converts a tuple of Python floats
+        # element by element through numpy's masked arrays (10 s for 600,000 samples, measured).
+        import numpy as np
+        tx = np.asarray(samples, dtype=float)
+        t, x, v = tx[:, 0], tx[:, 1], tx[:, 2]
+        norm = dict(cmap="RdYlGn", vmin=0.0, vmax=max(vmax, 1e-6))
+        if len(tx) <= DOTS_UP_TO:
+            sc = ax.scatter(t, x, c=v, s=1.2, linewidths=0, rasterized=True, **norm)
+        else:
+            # Too many dots to tell apart (a city): each cell of a time × position grid coloured
+            # by the mean speed of the samples in it, empty cells left white.
+            ext = [[0, t_end if t_end > 0 else 1], [0, x_len if x_len > 0 else 1]]
+            n, te, xe = np.histogram2d(t, x, bins=GRID_CELLS, range=ext)
+            vs, _, _ = np.histogram2d(t, x, bins=GRID_CELLS, range=ext, weights=v)
+            mean = np.ma.masked_where(n == 0, vs / np.maximum(n, 1))
+            sc = ax.pcolormesh(te, xe, mean.T, shading="flat", rasterized=True, **norm)
         fig.colorbar(sc, ax=ax, label="speed (m/s)", pad=0.015)
     ax.set_xlim(0, t_end if t_end > 0 else 1)
     ax.set_ylim(0, x_len if x_len > 0 else 1)

@@ -418,12 +418,17 @@ def shares_line(s: dict) -> str:
     pct = {k: 100.0 * s[f"{k}_vehicle_steps"] / n for k in SHARES}
     cmd = s.get("commanded_vehicle_steps") or 0
     changed = 100.0 * s["safety_changed_vehicle_steps"] / cmd if cmd else 0.0
+    by_size = (s.get("safety_changed_by_cause") or {}).get("sumo_by_size") or {}
+    # The bins of change_size_bin whose lower bound is 0.1 m/s or more.
+    big = sum(n for k, n in by_size.items()
+              if float(k.removeprefix("over_").split("-")[0].removesuffix("_mps")) >= 0.1)
+    big = f" ({100.0 * big / cmd:.1f} % by 0.1 m/s or more)" if cmd and by_size else ""
     left = left_by(s)
     left = f" (left by v/Δv/s: {left} %)" if left else ""
     return (f"learned {pct['learned']:.1f} %, blended {pct['blended']:.1f} %, outside the "
             f"domain {pct['out_of_domain']:.1f} %{left}, free road (SUMO) {pct['free_road']:.1f} %, "
             f"approach (SUMO) {pct['approach']:.1f} % of {n} driven vehicle-steps; the safety layer "
-            f"changed {changed:.1f} % of {cmd} commands")
+            f"changed {changed:.1f} % of {cmd} commands{big}")
 
 
 def failures(s: dict, fail_on: list[str], min_gap: float = 0.5) -> list[str]:

@@ -317,31 +317,34 @@ class _Getters:
     vehicle's speed (and road or position, for flows and the time-space diagram), and for the
     vehicles of ``observed`` what the model and the measures need."""
 
-    def __init__(self, V, tc, position: bool, distance: bool, road: bool):
+    def __init__(self, V, tc, position: bool, distance: bool, road: bool, own: bool):
         self.V, self.tc = V, tc
         self.observed: set[str] = set()
         self.position, self.distance, self.road = position, distance, road
+        self.own = own   # SUMO's own speed: only where a server commands
 
     def read(self) -> dict:
         V, tc = self.V, self.tc
+        K_SPEED, K_LEADER, K_ALLOWED, K_LANE, K_LANEPOS, K_OWN, K_ROAD, K_POSITION, K_DISTANCE = (
+            tc.VAR_SPEED, tc.VAR_LEADER, tc.VAR_ALLOWED_SPEED, tc.VAR_LANE_ID, tc.VAR_LANEPOSITION,
+            tc.VAR_SPEED_WITHOUT_TRACI, tc.VAR_ROAD_ID, tc.VAR_POSITION, tc.VAR_DISTANCE)
         speed, leader, allowed = V.getSpeed, V.getLeader, V.getAllowedSpeed
         lane, lane_pos, own = V.getLaneID, V.getLanePosition, V.getSpeedWithoutTraCI
-        observed = self.observed
+        observed, with_own = self.observed, self.own
+        extra = [(k, f) for k, f, on in ((K_ROAD, V.getRoadID, self.road),
+                                         (K_POSITION, V.getPosition, self.position),
+                                         (K_DISTANCE, V.getDistance, self.distance)) if on]
         out = {}
         for vid in V.getIDList():
-            r = {tc.VAR_SPEED: speed(vid)}
             if vid in observed:
-                r[tc.VAR_LEADER] = leader(vid, LOOKAHEAD)
-                r[tc.VAR_ALLOWED_SPEED] = allowed(vid)
-                r[tc.VAR_LANE_ID] = lane(vid)
-                r[tc.VAR_LANEPOSITION] = lane_pos(vid)
-                r[tc.VAR_SPEED_WITHOUT_TRACI] = own(vid)
-            if self.road:
-                r[tc.VAR_ROAD_ID] = V.getRoadID(vid)
-            if self.position:
-                r[tc.VAR_POSITION] = V.getPosition(vid)
-            if self.distance:
-                r[tc.VAR_DISTANCE] = V.getDistance(vid)
+                r = {K_SPEED: speed(vid), K_LEADER: leader(vid, LOOKAHEAD),
+                     K_ALLOWED: allowed(vid), K_LANE: lane(vid), K_LANEPOS: lane_pos(vid)}
+                if with_own:
+                    r[K_OWN] = own(vid)
+            else:
+                r = {K_SPEED: speed(vid)}
+            for k, f in extra:
+                r[k] = f(vid)
             out[vid] = r
         return out
 
@@ -349,6 +352,10 @@ class _Getters:
 def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as, twins,
          cf_default):
     import traci.constants as tc
+    # The variables read per vehicle and step, bound once (a local is the cheapest lookup).
+    K_SPEED, K_LEADER, K_ALLOWED, K_LANE, K_LANEPOS, K_OWN, K_ROAD, K_POSITION, K_DISTANCE = (
+        tc.VAR_SPEED, tc.VAR_LEADER, tc.VAR_ALLOWED_SPEED, tc.VAR_LANE_ID, tc.VAR_LANEPOSITION,
+        tc.VAR_SPEED_WITHOUT_TRACI, tc.VAR_ROAD_ID, tc.VAR_POSITION, tc.VAR_DISTANCE)
     V, S, T, L = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype, sumo.t.lane
     E, TL = sumo.t.edge, sumo.t.trafficlight
     with sumo.guard("network"):
@@ -359,24 +366,25 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     # read of its road; take the cheaper one for this network.
     per_edge = len(edges) <= 200
     ring = loop is not None
-    extra = ((() if per_edge else (tc.VAR_ROAD_ID,))
-             + (((tc.VAR_DISTANCE,) if ring else (tc.VAR_POSITION,)) if record else ()))
+    extra = ((() if per_edge else (K_ROAD,))
+             + (((K_DISTANCE,) if ring else (K_POSITION,)) if record else ()))
     if sumo.use_traci:
         # TraCI's subscribe takes the leader's distance as a parameter of VAR_LEADER.
         def subscribe(vid, observed, extra):
             if observed:
-                V.subscribe(vid, (tc.VAR_LEADER, tc.VAR_SPEED, tc.VAR_ALLOWED_SPEED,
-                                  tc.VAR_LANE_ID, tc.VAR_LANEPOSITION,
-                                  tc.VAR_SPEED_WITHOUT_TRACI) + extra,
-                            parameters={tc.VAR_LEADER: ("d", LOOKAHEAD)})
+                V.subscribe(vid, (K_LEADER, K_SPEED, K_ALLOWED,
+                                  K_LANE, K_LANEPOS,
+                                  K_OWN) + extra,
+                            parameters={K_LEADER: ("d", LOOKAHEAD)})
             else:
-                V.subscribe(vid, (tc.VAR_SPEED,) + extra)
+                V.subscribe(vid, (K_SPEED,) + extra)
     else:
         # libsumo: plain getters, not subscriptions. In-process a call costs well under a
         # microsecond, while a subscription is evaluated inside simulationStep and converted to
         # Python dicts (bench, 1000 cars: SUMO's step 21 ms with a subscription per vehicle
         # against SUMO alone's 5.7, reading 27 ms). The loop reads the same dict either way.
-        getters = _Getters(V, tc, record and not ring, record and ring, not per_edge)
+        getters = _Getters(V, tc, record and not ring, record and ring, not per_edge,
+                           session is not None)
 
         def subscribe(vid, observed, extra):
             if observed:
@@ -430,6 +438,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     yield_until: dict[str, float] = {}   # SUMO drives a yielding vehicle at least until then
     with_stops: set[str] = set()       # driven vehicles with a <stop> still ahead
     lanes = _LaneInfo(L, E)
+    # lane → (length, internal, ends at a yielding or signalised link, merge zone): what the
+    # loop asks of each lane, in one lookup.
+    lane_facts: dict[str, tuple[float, bool, bool, bool]] = {}
     on_edge: dict[str, set] = {e: set() for e in edges}
     edge_start, C = loop if loop is not None else ({}, 0.0)
     res.loop = ring
@@ -532,7 +543,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             sub = V.getAllSubscriptionResults() if sumo.use_traci else getters.read()
             prev_speeds, speeds = speeds, {}
             for vid, r in sub.items():
-                v = r[tc.VAR_SPEED]
+                v = r[K_SPEED]
                 if v < 0.0:
                     continue   # teleporting: SUMO answers an invalid value (-2^30)
                 speeds[vid] = v
@@ -544,15 +555,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     moved[vid] = False
                     res.stops += 1
                 if not per_edge:
-                    road = r[tc.VAR_ROAD_ID]
+                    road = r[K_ROAD]
                     if road and road[0] != ":" and edge_of.get(vid) != road:
                         edge_of[vid] = road
                         res.edge_entries[road] = res.edge_entries.get(road, 0) + 1
                 if record:
                     if ring:
-                        x = (start_x.get(vid, 0.0) + r[tc.VAR_DISTANCE]) % C
+                        x = (start_x.get(vid, 0.0) + r[K_DISTANCE]) % C
                     else:
-                        x = r[tc.VAR_POSITION][0]
+                        x = r[K_POSITION][0]
                     res.samples.append((now, x, v))
             if len(speeds) > 1:
                 vs = list(speeds.values())
@@ -573,7 +584,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     _count_change(res, type_of[vid], "slower" if v < cmd else "faster")
                     size = change_size_bin(abs(v - cmd))
                     res.sumo_changed_by_size[size] = res.sumo_changed_by_size.get(size, 0) + 1
-                own = sub[vid].get(tc.VAR_SPEED_WITHOUT_TRACI, v)
+                own = sub[vid].get(K_OWN, v)
                 if 0.0 <= own < v - yield_tolerance(type_of[vid]):
                     yielding[vid] = cmd
                     yield_until[vid] = now + YIELD_HOLD_S
@@ -592,13 +603,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 r = sub.get(vid)
                 if r is None or vid not in speeds:
                     continue
-                v = r[tc.VAR_SPEED]
+                v = r[K_SPEED]
                 tid = type_of[vid]
                 lim = vtype_params.get(tid)
                 accel, decel, edecel, mingap, tau, _ = lim
-                allowed = r[tc.VAR_ALLOWED_SPEED]
-                lead = r[tc.VAR_LEADER]
-                lane, pos = r[tc.VAR_LANE_ID], r[tc.VAR_LANEPOSITION]
+                allowed = r[K_ALLOWED]
+                lead = r[K_LEADER]
+                lane, pos = r[K_LANE], r[K_LANEPOS]
                 if measure_step(res, vid, v, last_speed.get(vid), allowed, decel, lane, now, dt,
                                 vid in teleported, log) and vid in last_commanded:
                     res.commanded_speed_violations += 1
@@ -619,10 +630,16 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     lid, gap = lead
                     bumper = gap + mingap
                     if bumper < res.min_gap and (bumper >= mingap or (
-                            sub.get(lid, {}).get(tc.VAR_LANE_ID, V.getLaneID(lid)) == lane)):
+                            sub.get(lid, {}).get(K_LANE, V.getLaneID(lid)) == lane)):
                         res.min_gap = bumper
-                to_end = lanes.length(lane) - pos
-                near = lane[0] == ":" or to_end < FREE_GAP and (lanes.yields(lane) or lane in signals.links)
+                facts = lane_facts.get(lane)
+                if facts is None:
+                    facts = lane_facts[lane] = (lanes.length(lane), lane[0] == ":",
+                                                lanes.yields(lane) or lane in signals.links,
+                                                lanes.merge_zone(lane))
+                length, internal, controlled, merge = facts
+                to_end = length - pos
+                near = internal or to_end < FREE_GAP and controlled
                 if (not has or lead[1] + mingap > FREE_GAP) and not near:
                     res.free_steps += 1
                     res.free_speed_sum += v
@@ -649,13 +666,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 # Who drives this step: the model behind a leader on its way, SUMO on a free
                 # road and where a junction is within the distance SUMO plans its approach over.
                 reach = _planning_distance(v, accel, decel, tau, dt)
-                if lanes.merge_zone(lane):
+                if merge:
                     who.append("approach")   # a merge: SUMO's lane changer drives it
                 elif vid in with_stops and _stop_within(V, vid, lane, pos, reach, with_stops):
                     who.append("approach")   # a stop: SUMO drives it in and out
                 elif not has:
                     who.append("free_road")
-                elif lane[0] == ":" or to_end < reach:
+                elif internal or to_end < reach:
                     who.append("approach")   # a junction
                 else:
                     who.append("")
@@ -692,11 +709,15 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             ended = []
             t_apply = time.perf_counter()
             with sumo.guard("applying the speeds"):
-                for name, v, lv, sp, a, w, lim_hit, sumo_drives in zip(
-                        names, req["v"], req["lv"], req["s"], r.acceleration,
+                for name, v, lv, sp, ll, a, w, lim_hit, sumo_drives in zip(
+                        names, req["v"], req["lv"], req["s"], req["ll"], r.acceleration,
                         r.model_weight or [1.0] * len(names), r.limited, who):
                     share = sumo_drives or ("learned" if w >= 1.0 else
                                             "out_of_domain" if w <= 0.0 else "blended")
+                    # The spacing the model sees: the server presents every leader as a car of
+                    # the model's reference length at its true bumper gap
+                    # (Situation::model_input), and its domain weight is of that spacing.
+                    sp = sp - ll + no_leader_length
                     if share == "out_of_domain" and sp > reach_m:
                         # A leader beyond the model's interaction range: a free road (the
                         # server's fallback drives it, IDM's free-road law with the far leader's
@@ -704,7 +725,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         # the crossing's braking test: Krauss brakes late and handed vehicles
                         # over too close to stop within decel).
                         share = "free_road"
-                    counts = shares.setdefault(type_of[name], dict.fromkeys(SHARES, 0))
+                    counts = shares.get(type_of[name])
+                    if counts is None:
+                        counts = shares[type_of[name]] = dict.fromkeys(SHARES, 0)
                     counts[share] += 1
                     if ranges is not None and share in ("blended", "out_of_domain"):
                         key = f"{share}:{limiting_input(ranges, v, lv, sp)}"

@@ -140,6 +140,45 @@ class Compare(unittest.TestCase):
         self.assertEqual(s["departed"], r["per_seed"]["alone"][0]["inserted"])
         self.assertEqual(s["arrived"], r["per_seed"]["alone"][0]["trips (arrived)"])
 
+    def test_bench_on_a_users_scenario(self):
+        # `bench --config`: a user's scenario five ways, one run each (times are measured and
+        # printed, never asserted): the rows, their ratios and the bridge runs' split.
+        cfg = generated(tmpdir("bench-grid-net"), "1.0", "--grid", "--grid.number", "3",
+                        "--grid.length", "200", "--default.lanenumber", "2",
+                        "--default-junction-type", "traffic_light")
+        out = tmpdir("bench-grid")
+        srv = LocalServer(model="drop-in-residual", binary=binary()).start()
+        try:
+            p = run_bridge("bench", "--config", str(cfg), "--server", srv.address, "--end",
+                           "200", "--seed", "1", "--out", str(out))
+        finally:
+            srv.stop()
+        print(f"\nbench --config:\n{p.stdout.strip()}", file=sys.stderr)
+        self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
+        r = json.loads((out / "bench.json").read_text())
+        self.assertEqual(r["vtypes"], ["*"], "none marked: every vType")
+        runs = {row["run"]: row for row in r["rows"]}
+        self.assertEqual(len(runs), 5)
+        base = runs["sumo program alone"]["wall_s"]
+        inproc = runs["SUMO alone in Python (simulationStep only)"]["wall_s"]
+        for row in runs.values():
+            self.assertGreater(row["wall_s"], 0.0)
+            self.assertAlmostEqual(row["x_sumo_program"], row["wall_s"] / base)
+            self.assertAlmostEqual(row["x_sumo_in_python"], row["wall_s"] / inproc)
+        only, driven = runs["scenario --sumo-only"], runs["scenario, server driving"]
+        # Both bridge runs see the same traffic start (same seed, same insertion), and the
+        # parts of a run are never more than the run.
+        self.assertGreater(only["departed"], 50)
+        self.assertEqual(only["driven_vehicle_steps"], 0)
+        self.assertGreater(driven["driven_vehicle_steps"], 500)
+        self.assertGreater(driven["grpc_s"], 0.0)
+        for row in (only, driven):
+            parts = row["sumo_step_s"] + row["read_s"] + row["grpc_s"] + row["apply_s"]
+            self.assertLessEqual(parts, row["wall_s"])
+        self.assertGreaterEqual(driven["sumo_calls_per_vehicle_step"], 2.0)
+        self.assertLess(driven["sumo_calls_per_vehicle_step"], 12.0)
+        self.assertIn("× sumo", p.stdout)
+
 
 class Shares(unittest.TestCase):
     """summary.json's share accounting where the answer is known."""
@@ -227,6 +266,42 @@ class Shares(unittest.TestCase):
         t = self.scenario(str(d / "run.sumocfg"))
         self.assertGreater(t["commanded_vehicle_steps"], 1000)
         self.assertEqual(t["safety_changed_by_cause"]["sumo_lane_change_or_rule"], 0)
+
+    def test_a_standing_queue_is_blamed_on_its_spacing(self):
+        # The server presents every leader as a car of the model's reference length (4.7 m) at
+        # its true bumper gap, and weighs the model by that spacing. A queue of SUMO-default
+        # cars (5 m long) standing minGap (2.5 m) apart is at 7.2 m of it: below drop-in-
+        # residual's domain, so blended, by spacing (its blame was once computed from the
+        # leader's true length, 7.5 m: inside, and every such step was put on the speed).
+        card = json.loads((Path(__file__).resolve().parents[2] / "models" / "drop-in-residual"
+                           / "model.json").read_text())
+        low = card["domain"]["spacing_m"]["low"]
+        self.assertGreater(low, 2.5 + 4.7, "the premise: the queue is below the domain")
+        self.assertLess(low, 2.5 + 5.0, "the premise: at the true length it would be inside")
+        d = tmpdir("queue-blame")
+        straight_road(d, 2000, "25")
+        (d / "r.rou.xml").write_text(
+            '<routes><vType id="slow" maxSpeed="8" sigma="0"/><vType id="car" sigma="0">'
+            '<param key="platoon.driven" value="true"/></vType><route id="r" edges="ab"/>'
+            '<vehicle id="lead" type="slow" route="r" depart="0" departSpeed="8">'
+            '<stop lane="ab_0" endPos="900" duration="200"/></vehicle>'
+            '<flow id="f" type="car" route="r" begin="2" end="40" period="4" departSpeed="8"/>'
+            '</routes>')
+        (d / "run.sumocfg").write_text(
+            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
+            '</input><time><end value="250"/><step-length value="0.5"/></time></configuration>')
+        out = tmpdir("queue-blame-out")
+        srv = LocalServer(model="drop-in-residual", binary=binary()).start()
+        try:
+            p = run_bridge("scenario", "--config", str(d / "run.sumocfg"), "--server",
+                           srv.address, "--out", str(out))
+        finally:
+            srv.stop()
+        self.assertEqual(p.returncode, 0, p.stderr[-3000:])
+        t = json.loads((out / "summary.json").read_text())
+        blamed = t["blended_by_input"]
+        self.assertGreater(t["blended_vehicle_steps"], 500, "the queue stands 100 s or more")
+        self.assertGreater(blamed["spacing"], 0.9 * t["blended_vehicle_steps"], blamed)
 
     def test_a_freeway_leaves_the_domain_by_speed(self):
         # The shipped model knows congested I-80 (speeds up to 14.3 m/s, a 3.6 m/s margin;
