@@ -331,8 +331,8 @@ class _Getters:
         speed, leader, allowed = V.getSpeed, V.getLeader, V.getAllowedSpeed
         lane, lane_pos, own = V.getLaneID, V.getLanePosition, V.getSpeedWithoutTraCI
         observed, with_own = self.observed, self.own
-        extra = [(k, f) for k, f, on in ((K_ROAD, V.getRoadID, self.road),
-                                         (K_POSITION, V.getPosition, self.position),
+        road, get_road = self.road, V.getRoadID   # (an observed vehicle's is its lane's)
+        extra = [(k, f) for k, f, on in ((K_POSITION, V.getPosition, self.position),
                                          (K_DISTANCE, V.getDistance, self.distance)) if on]
         out = {}
         for vid in V.getIDList():
@@ -343,6 +343,8 @@ class _Getters:
                     r[K_OWN] = own(vid)
             else:
                 r = {K_SPEED: speed(vid)}
+                if road:
+                    r[K_ROAD] = get_road(vid)
             for k, f in extra:
                 r[k] = f(vid)
             out[vid] = r
@@ -363,11 +365,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         signals = _Signals(TL)
         loop = _loop_offsets(E, L)
     # Flow per edge: counting entries per edge costs one call per edge and step, per vehicle one
-    # read of its road; take the cheaper one for this network.
-    per_edge = len(edges) <= 200
+    # read of its road; take the cheaper one for this network. Where every vType is observed
+    # (``*``: compare, null) each vehicle's lane is read anyway, and its edge is the lane's.
+    per_edge = len(edges) <= 200 and vtypes != ["*"]
     ring = loop is not None
-    extra = ((() if per_edge else (K_ROAD,))
-             + (((K_DISTANCE,) if ring else (K_POSITION,)) if record else ()))
+    extra = ((K_DISTANCE,) if ring else (K_POSITION,)) if record else ()
     if sumo.use_traci:
         # TraCI's subscribe takes the leader's distance as a parameter of VAR_LEADER.
         def subscribe(vid, observed, extra):
@@ -377,7 +379,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                                   K_OWN) + extra,
                             parameters={K_LEADER: ("d", LOOKAHEAD)})
             else:
-                V.subscribe(vid, (K_SPEED,) + extra)
+                V.subscribe(vid, (K_SPEED,) + (() if per_edge else (K_ROAD,)) + extra)
     else:
         # libsumo: plain getters, not subscriptions. In-process a call costs well under a
         # microsecond, while a subscription is evaluated inside simulationStep and converted to
@@ -555,7 +557,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     moved[vid] = False
                     res.stops += 1
                 if not per_edge:
-                    road = r[K_ROAD]
+                    lane = r.get(K_LANE)
+                    road = lane.rpartition("_")[0] if lane is not None else r[K_ROAD]
                     if road and road[0] != ":" and edge_of.get(vid) != road:
                         edge_of[vid] = road
                         res.edge_entries[road] = res.edge_entries.get(road, 0) + 1
