@@ -297,8 +297,9 @@ def _bench_config(a) -> int:
     rows = bench.run_config(cfg, end, vtypes, a.seed,
                             lambda: _session(a, f"platoon_bridge bench {cfg.name}",
                                              scenario.step_length(cfg), drop_in=True),
-                            use_traci=a.traci)
-    print(f"{cfg.name}, {end:g} s, seed {a.seed}, one run each, this machine "
+                            use_traci=a.traci, repeat=a.repeat)
+    each = "one run each" if a.repeat <= 1 else f"medians of {a.repeat} rounds"
+    print(f"{cfg.name}, {end:g} s, seed {a.seed}, {each}, this machine "
           f"({rows[-1]['backend']}; vehicles departed {rows[-1]['departed']}):")
     print(f"{'run':<44} {'wall s':>7} {'× sumo':>7} {'× in Py':>7}   {'SUMO steps':>10} "
           f"{'reading+bridge':>14} {'gRPC':>6} {'applying':>8}")
@@ -318,7 +319,8 @@ def _bench_config(a) -> int:
         a.out.mkdir(parents=True, exist_ok=True)
         from .output import write_atomically
         write_atomically(a.out / "bench.json", lambda f: f.write(json.dumps(
-            {"config": str(cfg), "end_s": end, "seed": a.seed, "vtypes": vtypes, "rows": rows},
+            {"config": str(cfg), "end_s": end, "seed": a.seed, "vtypes": vtypes,
+             "repeat": a.repeat, "rows": rows},
             indent=2) + "\n"))
     return errors.EXIT_OK
 
@@ -481,6 +483,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--vtypes", help="with --config: the driven vTypes (default: the marked "
                                     "ones; every vType where none is marked)")
     b.add_argument("--seed", type=int, default=42)
+    b.add_argument("--repeat", type=int, default=1, metavar="N",
+                   help="with --config: N rounds of the five runs, medians reported (a shared "
+                        "machine's slow phases fall on every run alike)")
     b.add_argument("--out", type=Path)
     b.set_defaults(func=cmd_bench)
 

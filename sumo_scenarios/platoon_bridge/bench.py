@@ -190,14 +190,9 @@ def libsumo_alone(cfg: Path, end: float, seed: int, use_traci: bool,
     return time.perf_counter() - t0, steps
 
 
-def run_config(cfg: Path, end: float, vtypes: list[str], seed: int, session_factory,
-               use_traci: bool = False) -> list[dict]:
-    """A user's scenario, five ways, one run each with the same seed: the ``sumo`` program
-    alone, SUMO in this process stepping alone (and with the reads ``--sumo-only`` needs, see
-    :func:`libsumo_alone`), ``scenario --sumo-only`` and ``scenario`` with the server driving
-    ``vtypes``. Per way: the wall time with the network's loading (what a
-    user waits for) and, for the two bridge runs, its split into SUMO's steps, reading SUMO and
-    the bridge's own work, the gRPC call and applying the speeds."""
+def _config_once(cfg: Path, end: float, vtypes: list[str], seed: int, session_factory,
+                 use_traci: bool) -> list[dict]:
+    """One round of :func:`run_config`'s five ways."""
     from . import compare
     rows = []
     with tempfile.TemporaryDirectory(prefix="platoon-bench.") as tmp:
@@ -209,7 +204,8 @@ def run_config(cfg: Path, end: float, vtypes: list[str], seed: int, session_fact
     wall, steps = libsumo_alone(cfg, end, seed, use_traci, read=True)
     rows.append({"run": "the same + 5 getters per vehicle (reads only)", "wall_s": wall,
                  "sumo_step_s": steps, "read_s": wall - steps})
-    for name, factory in (("scenario --sumo-only", None), ("scenario, server driving", session_factory)):
+    for name, factory in (("scenario --sumo-only", None),
+                          ("scenario, server driving", session_factory)):
         t0 = time.perf_counter()
         if factory is None:
             res = scenario.run(cfg, None, vtypes, end, use_traci=use_traci, seed=seed,
@@ -225,6 +221,29 @@ def run_config(cfg: Path, end: float, vtypes: list[str], seed: int, session_fact
                      "grpc_s": ph[2], "apply_s": ph[3], "vehicle_steps": res.vehicle_steps,
                      "driven_vehicle_steps": res.driven_vehicle_steps,
                      "departed": res.departed, "backend": res.backend})
+    return rows
+
+
+def run_config(cfg: Path, end: float, vtypes: list[str], seed: int, session_factory,
+               use_traci: bool = False, repeat: int = 1) -> list[dict]:
+    """A user's scenario, five ways, each with the same seed: the ``sumo`` program alone, SUMO
+    in this process stepping alone (and with the reads ``--sumo-only`` needs, see
+    :func:`libsumo_alone`), ``scenario --sumo-only`` and ``scenario`` with the server driving
+    ``vtypes``. Per way: the wall time with the network's loading (what a user waits for) and,
+    for the two bridge runs, its split into SUMO's steps, reading SUMO and the bridge's own
+    work, the gRPC call and applying the speeds. ``repeat`` rounds of the five, one after the
+    other (so that a slow phase of a shared machine falls on every way alike): each number is
+    the median over the rounds, each ratio that of the medians."""
+    rounds = [_config_once(cfg, end, vtypes, seed, session_factory, use_traci)
+              for _ in range(max(1, repeat))]
+    rows = []
+    for k, first in enumerate(rounds[0]):
+        row = dict(first)
+        for key, x in first.items():
+            if key.endswith("_s"):
+                row[key] = _median([r[k][key] for r in rounds])
+        row["rounds"] = len(rounds)
+        rows.append(row)
     base, inproc = rows[0]["wall_s"], rows[1]["wall_s"]
     for r in rows:
         r["x_sumo_program"] = r["wall_s"] / base if base else None
@@ -232,7 +251,8 @@ def run_config(cfg: Path, end: float, vtypes: list[str], seed: int, session_fact
     # Python calls into SUMO per vehicle-step, counted in a short run of its own (counting
     # costs time: kept out of the timed ones).
     with session_factory() as s:
-        counted = scenario.run(cfg, s, vtypes, min(end, COUNTED_STEPS_CONFIG * scenario.step_length(cfg)),
+        counted = scenario.run(cfg, s, vtypes,
+                               min(end, COUNTED_STEPS_CONFIG * scenario.step_length(cfg)),
                                use_traci=use_traci, seed=seed, record=False,
                                log=lambda m: None, count_calls=True)
     rows[-1]["sumo_calls_per_vehicle_step"] = (counted.sumo_calls / counted.vehicle_steps

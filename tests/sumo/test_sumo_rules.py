@@ -150,13 +150,15 @@ class Compare(unittest.TestCase):
         srv = LocalServer(model="drop-in-residual", binary=binary()).start()
         try:
             p = run_bridge("bench", "--config", str(cfg), "--server", srv.address, "--end",
-                           "200", "--seed", "1", "--out", str(out))
+                           "200", "--seed", "1", "--repeat", "2", "--out", str(out))
         finally:
             srv.stop()
         print(f"\nbench --config:\n{p.stdout.strip()}", file=sys.stderr)
         self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
         r = json.loads((out / "bench.json").read_text())
         self.assertEqual(r["vtypes"], ["*"], "none marked: every vType")
+        self.assertEqual(r["repeat"], 2)
+        self.assertTrue(all(row["rounds"] == 2 for row in r["rows"]))
         runs = {row["run"]: row for row in r["rows"]}
         self.assertEqual(len(runs), 5)
         base = runs["sumo program alone"]["wall_s"]
