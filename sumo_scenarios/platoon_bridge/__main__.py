@@ -443,6 +443,14 @@ def parser() -> argparse.ArgumentParser:
                     help="seconds held in each situation before the answer is read (default "
                          "%(default)s)")
     pr.add_argument("--dt", type=float, default=0.5, help="step length s (default %(default)s)")
+    pr.add_argument("--discharge", type=int, metavar="N",
+                    help="instead of the grid: a queue of N vehicles standing minGap apart "
+                         "leaves a stop line that turns green (the first scripted at the "
+                         "vehicle's accel, the others served); headways, saturation flow and "
+                         "start-up lost time (HCM), beside IDM with the same vehicle")
+    pr.add_argument("--duration", type=float, default=120.0, metavar="S",
+                    help="with --discharge: the longest the queue may take (default "
+                         "%(default)s)")
     v = pr.add_argument_group("the vehicle (default: SUMO's default passenger car)")
     v.add_argument("--accel", type=float, default=2.6)
     v.add_argument("--decel", type=float, default=4.5)

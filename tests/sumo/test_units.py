@@ -167,6 +167,46 @@ class Probe(unittest.TestCase):
             self.assertAlmostEqual(row["model_mps2"], row["idm_mps2"], places=4, msg=row)
             self.assertEqual(row["model_weight"], 1.0)
 
+    def run_discharge(self, model: str, *extra: str) -> tuple[int, dict]:
+        from platoon_bridge.server import LocalServer
+        out = tmpdir(f"discharge-{model}")
+        srv = LocalServer(model=model, binary=binary()).start()
+        try:
+            p = run_bridge("probe", "--server", srv.address, "--accel", "1.4", "--decel", "2.0",
+                           "--vehicle-min-gap", "2", "--tau", "1.5", "--length", "4.7",
+                           "--allowed", "30", *extra, "--out", str(out))
+        finally:
+            srv.stop()
+        if p.returncode != 0:
+            return p.returncode, {"stderr": p.stderr}
+        import json
+        return 0, json.loads((out / "probe.json").read_text())["discharge"]
+
+    def test_discharge_of_idm_is_idm(self):
+        # The paper's IDM served, probed with that very vehicle: its queue leaves the stop line
+        # as the probe's own IDM integrates it, vehicle for vehicle.
+        rc, r = self.run_discharge("idm", "--discharge", "8")
+        self.assertEqual(rc, 0, r)
+        m, i = r["model"], r["idm"]
+        self.assertEqual(len(m["crossing_s"]), 8)
+        for a, b in zip(m["crossing_s"], i["crossing_s"]):
+            self.assertAlmostEqual(a, b, places=6)
+        # The HCM definitions, on the probe's own numbers.
+        heads = i["headway_s"]
+        self.assertAlmostEqual(heads[0], i["crossing_s"][0])
+        sat = sum(heads[4:]) / len(heads[4:])
+        self.assertAlmostEqual(i["saturation_headway_s"], sat)
+        self.assertAlmostEqual(i["saturation_flow_veh_per_h"], 3600.0 / sat)
+        self.assertAlmostEqual(i["start_up_lost_time_s"], sum(h - sat for h in heads[:4]))
+        # Standing minGap apart, IDM never comes closer than s0 = minGap while starting.
+        self.assertGreaterEqual(i["min_bumper_gap_m"], 2.0 - 1e-9)
+        self.assertTrue(all(b > a for a, b in zip(i["crossing_s"], i["crossing_s"][1:])))
+
+    def test_discharge_needs_a_saturated_part(self):
+        rc, r = self.run_discharge("idm", "--discharge", "5")
+        self.assertEqual(rc, 2, r)
+        self.assertIn("at least 6 vehicles", r["stderr"])
+
     def test_probe_of_the_drop_in_model(self):
         r = self.run_probe("drop-in-residual")
         self.assertEqual(r["model"], "drop-in-residual")
