@@ -458,7 +458,8 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--vehicle-min-gap", type=float, default=2.5, metavar="M",
                    help="the vType's minGap (default %(default)s)")
     v.add_argument("--tau", type=float, default=1.0)
-    v.add_argument("--length", type=float, default=5.0, help="the leader's length")
+    v.add_argument("--length", type=float, default=5.0,
+                   help="the leader's length (with --discharge: every car's)")
     v.add_argument("--allowed", type=float, default=30.0, metavar="MPS",
                    help="the allowed speed (the vType's max speed × speed factor, the lane's "
                         "limit; IDM's v0; default %(default)s)")
@@ -480,21 +481,24 @@ def parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="per-step wall time with N server-driven vehicles vs "
                                      "SUMO's own IDM, in one run")
     _server_args(b, DROP_IN_MODEL)
-    b.add_argument("--vehicles", default="100,1000,5000")
-    b.add_argument("--steps", type=int, default=200)
+    b.add_argument("--vehicles", default="100,1000,5000",
+                   help="the straight road's sizes, comma-separated (default %(default)s)")
+    b.add_argument("--steps", type=int, default=200,
+                   help="timed steps per size on the straight road (default %(default)s)")
     b.add_argument("--config", help="a user's scenario (.sumocfg) instead of the straight road: "
                                     "the sumo program alone, SUMO stepping alone in Python (and "
                                     "with the reads --sumo-only needs), scenario --sumo-only "
-                                    "and the server driving, one run each")
+                                    "and the server driving, one run each (see --repeat)")
     b.add_argument("--end", type=float, help="with --config: simulated seconds (default: the "
                                              "config's end)")
     b.add_argument("--vtypes", help="with --config: the driven vTypes (default: the marked "
                                     "ones; every vType where none is marked)")
-    b.add_argument("--seed", type=int, default=42)
+    b.add_argument("--seed", type=int, default=42,
+                   help="with --config: SUMO's seed, the same in every run (default %(default)s)")
     b.add_argument("--repeat", type=int, default=1, metavar="N",
                    help="with --config: N rounds of the five runs, medians reported (a shared "
                         "machine's slow phases fall on every run alike)")
-    b.add_argument("--out", type=Path)
+    b.add_argument("--out", type=Path, help="folder for bench.json")
     b.set_defaults(func=cmd_bench)
 
     st = sub.add_parser("stubs", help="(re)generate the gRPC stubs from proto/")
