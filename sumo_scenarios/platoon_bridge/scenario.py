@@ -410,6 +410,17 @@ def left_by(s: dict) -> str:
     return "/".join(f"{100.0 * c / total:.0f}" for c in by) if total else ""
 
 
+def changed_by_at_least(s: dict, mps: float) -> int | None:
+    """Of summary ``s``'s commands, how many SUMO changed by ``mps`` or more: the bins of
+    ``change_size_bin`` whose lower bound is at least ``mps`` (one of CHANGE_SIZES_MPS); None
+    where the summary has no bins (no command)."""
+    by_size = (s.get("safety_changed_by_cause") or {}).get("sumo_by_size") or {}
+    if not by_size:
+        return None
+    return sum(n for k, n in by_size.items()
+               if float(k.removeprefix("over_").split("-")[0].removesuffix("_mps")) >= mps)
+
+
 def shares_line(s: dict) -> str:
     """The share accounting of summary ``s`` in one line (percent of the driven vehicle-steps)."""
     n = s.get("driven_vehicle_steps") or 0
@@ -418,11 +429,8 @@ def shares_line(s: dict) -> str:
     pct = {k: 100.0 * s[f"{k}_vehicle_steps"] / n for k in SHARES}
     cmd = s.get("commanded_vehicle_steps") or 0
     changed = 100.0 * s["safety_changed_vehicle_steps"] / cmd if cmd else 0.0
-    by_size = (s.get("safety_changed_by_cause") or {}).get("sumo_by_size") or {}
-    # The bins of change_size_bin whose lower bound is 0.1 m/s or more.
-    big = sum(n for k, n in by_size.items()
-              if float(k.removeprefix("over_").split("-")[0].removesuffix("_mps")) >= 0.1)
-    big = f" ({100.0 * big / cmd:.1f} % by 0.1 m/s or more)" if cmd and by_size else ""
+    big = changed_by_at_least(s, 0.1)
+    big = f" ({100.0 * big / cmd:.1f} % by 0.1 m/s or more)" if cmd and big is not None else ""
     left = left_by(s)
     left = f" (left by v/Δv/s: {left} %)" if left else ""
     return (f"learned {pct['learned']:.1f} %, blended {pct['blended']:.1f} %, outside the "

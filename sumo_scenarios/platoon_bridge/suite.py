@@ -61,13 +61,15 @@ def _row(name: str, who: str, s: dict) -> str:
 
 def _shares(s: dict) -> str:
     """learned / blended / outside the domain / free road / junction, % of the driven
-    vehicle-steps, and the % of commands SUMO changed."""
+    vehicle-steps, and the % of commands SUMO changed (at all / by 0.1 m/s or more)."""
     n = s.get("driven_vehicle_steps") or 0
     if not n:
         return "- | - | - | - | - | - | -"
     cells = [f"{100.0 * s[f'{k}_vehicle_steps'] / n:.0f}" for k in scenario.SHARES]
     cmd = s.get("commanded_vehicle_steps") or 0
-    cells.append(f"{100.0 * s['safety_changed_vehicle_steps'] / cmd:.0f}" if cmd else "-")
+    big = scenario.changed_by_at_least(s, 0.1)
+    cells.append(f"{100.0 * s['safety_changed_vehicle_steps'] / cmd:.0f} / "
+                 f"{100.0 * (big or 0) / cmd:.0f}" if cmd else "-")
     cells.append(scenario.left_by(s) or "-")
     return " | ".join(cells)
 
@@ -158,7 +160,8 @@ def merge(a, names: list[str]) -> int:
     head = ("| scenario | driver | mean speed m/s | free-flow speed m/s | max flow veh/h | speed sd "
             "m/s | collisions | teleports | emergency brakings | speed-limit violations | "
             "red-light violations | min bumper gap m | learned % | blended % | outside the "
-            "domain % | free road % | approach % | SUMO changed % | domain left by v/Δv/s % |\n"
+            "domain % | free road % | approach % | SUMO changed % (any / ≥ 0.1 m/s) | domain left by "
+            "v/Δv/s % |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     md = ("Drop-in suite: the vehicles of the marked vTypes driven by the server (learned) and by "
           "SUMO's own model, same scenario and seed. Measures over every vehicle (mean speed, "
@@ -166,7 +169,8 @@ def merge(a, names: list[str]) -> int:
           "vehicle-steps: the learned model at full weight, blended with the fallback, the "
           "fallback alone behind a leader outside the model's domain, a free road (no leader within "
           "the model's interaction range) and SUMO's own model approaching a junction; SUMO changed: commanded speeds SUMO lowered or bounded "
-          "(its safe speed, limits ahead, lane-change cooperation); domain left by: of the blended and "
+          "(its safe speed, limits ahead, lane-change cooperation), at all and by 0.1 m/s or "
+          "more (most smaller changes are standing cars' creep that SUMO holds at 0); domain left by: of the blended and "
           "outside-the-domain steps, the % whose speed, Δv or spacing was furthest outside the "
           "model's domain.\n\n" + head + "\n" +
           "\n".join(rows) + "\n")
