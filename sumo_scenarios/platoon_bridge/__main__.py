@@ -298,7 +298,8 @@ def _bench_config(a) -> int:
                             lambda: _session(a, f"platoon_bridge bench {cfg.name}",
                                              scenario.step_length(cfg), drop_in=True),
                             use_traci=a.traci, repeat=a.repeat)
-    each = "one run each" if a.repeat <= 1 else f"medians of {a.repeat} rounds"
+    each = ("one run each" if a.repeat <= 1
+            else f"each run's round of median wall time, of {a.repeat}")
     print(f"{cfg.name}, {end:g} s, seed {a.seed}, {each}, this machine "
           f"({rows[-1]['backend']}; vehicles departed {rows[-1]['departed']}):")
     print(f"{'run':<44} {'wall s':>7} {'× sumo':>7} {'× in Py':>7}   {'SUMO steps':>10} "
@@ -425,9 +426,10 @@ def parser() -> argparse.ArgumentParser:
     _server_args(c, DROP_IN_MODEL)
     c.add_argument("--config", required=True, help="`ring`, `onramp` (shipped) or a .sumocfg path")
     c.add_argument("--vtypes", help="comma-separated vType ids driven by the server, or '*' for "
-                                    "every vType (default: the vTypes marked <param "
-                                    "key=\"platoon.driven\" value=\"true\"/>; every vType when "
-                                    "none is marked)")
+                                    "every road vType (rail, water and foot classes stay "
+                                    "SUMO's; default: the vTypes marked <param "
+                                    "key=\"platoon.driven\" value=\"true\"/>; every road vType "
+                                    "when none is marked)")
     _design_args(c)
     _seeds_args(c, 3, "runs of each", "compare")
     c.set_defaults(func=cmd_compare)
@@ -496,8 +498,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=42,
                    help="with --config: SUMO's seed, the same in every run (default %(default)s)")
     b.add_argument("--repeat", type=int, default=1, metavar="N",
-                   help="with --config: N rounds of the five runs, medians reported (a shared "
-                        "machine's slow phases fall on every run alike)")
+                   help="with --config: N rounds of the five runs, each run's round of median "
+                        "wall time reported (a shared machine's slow phases fall on every run "
+                        "alike)")
     b.add_argument("--out", type=Path, help="folder for bench.json")
     b.set_defaults(func=cmd_bench)
 

@@ -232,17 +232,18 @@ def run_config(cfg: Path, end: float, vtypes: list[str], seed: int, session_fact
     ``vtypes``. Per way: the wall time with the network's loading (what a user waits for) and,
     for the two bridge runs, its split into SUMO's steps, reading SUMO and the bridge's own
     work, the gRPC call and applying the speeds. ``repeat`` rounds of the five, one after the
-    other (so that a slow phase of a shared machine falls on every way alike): each number is
-    the median over the rounds, each ratio that of the medians."""
+    other (so that a slow phase of a shared machine falls on every way alike): each way's row is
+    its round of median wall time (for an even count the upper middle one), each ratio that of
+    those wall times; every round's wall time is kept too."""
     rounds = [_config_once(cfg, end, vtypes, seed, session_factory, use_traci)
               for _ in range(max(1, repeat))]
     rows = []
-    for k, first in enumerate(rounds[0]):
-        row = dict(first)
-        for key, x in first.items():
-            if key.endswith("_s"):
-                row[key] = _median([r[k][key] for r in rounds])
+    for k in range(len(rounds[0])):
+        # The round of median wall time, whole: its split adds up to its wall time.
+        by_wall = sorted((r[k] for r in rounds), key=lambda row: row["wall_s"])
+        row = dict(by_wall[len(by_wall) // 2])
         row["rounds"] = len(rounds)
+        row["wall_s_rounds"] = [r[k]["wall_s"] for r in rounds]
         rows.append(row)
     base, inproc = rows[0]["wall_s"], rows[1]["wall_s"]
     for r in rows:

@@ -219,6 +219,8 @@ class ScenarioResult:
     commanded_speed_violations: int = 0
     design: str = "sumo"   # kept in summary.json: the suite's shards must agree on it
     sumo_calls: int = 0   # Python calls into SUMO (counted runs only: bench)
+    # vType → vClass of the vTypes ``*`` left to SUMO (no road vehicles: rail, water, foot).
+    left_to_sumo: dict = field(default_factory=dict)
 
 
 def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None = None,
@@ -321,6 +323,7 @@ def summary(res: ScenarioResult) -> dict:
         "model": res.model.get("name", "sumo (no server)"),
         "model_content_hash": res.model.get("content_hash"),
         "driven_vtypes": res.driven_types, "observed_vtypes": res.observed_types,
+        "vtypes_left_to_sumo": res.left_to_sumo,
         "dt_s": res.dt, "end_s": res.end, "closed_loop": res.loop,
         "steps": res.steps, "departed": res.departed, "arrived": res.arrived,
         "driven_vehicles": res.driven_vehicles, "max_driven_at_once": res.max_driven,

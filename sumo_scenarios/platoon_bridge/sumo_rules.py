@@ -55,6 +55,11 @@ from .scenario import (FREE_GAP, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHAR
                        domain_ranges, limiting_input, measure_step, run_end, vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
 
+# SUMO's vehicle classes that are no road vehicles: ``--vtypes '*'`` leaves their vTypes to SUMO
+# (a tram or a train on SUMO's rail model, a ship, a person's type).
+NOT_ROAD_CLASSES = frozenset({"tram", "rail_urban", "rail", "rail_electric", "rail_fast",
+                              "subway", "cable_car", "ship", "aircraft", "drone", "pedestrian",
+                              "wheelchair", "container"})
 COMMAND_TOLERANCE = 1e-6  # m/s between commanded and resulting speed before SUMO "changed" it
 YIELD_TOLERANCE = 1e-3    # m/s by which SUMO's own speed must be lower before SUMO drives
 # s SUMO keeps a vehicle it took over for its lane changer's request: the request is renewed each
@@ -394,8 +399,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     dt = S.getDeltaT()
     with sumo.guard("reading vTypes"):
         types = list(T.getIDList())
+        left_to_sumo = {}
         if vtypes == ["*"]:
-            vtypes = types   # every vType (the null test)
+            # Every road vType (compare and null on a network nobody marked): rail, water, air
+            # and foot are no car-following a model learned on road traffic should drive.
+            classes = {t: T.getVehicleClass(t) for t in types}
+            left_to_sumo = {t: c for t, c in classes.items() if c in NOT_ROAD_CLASSES}
+            vtypes = [t for t in types if t not in left_to_sumo]
         elif not vtypes:
             vtypes = [t for t in types if T.getParameter(t, "platoon.driven").lower() == "true"]
     unknown = [t for t in vtypes if t not in types]
@@ -408,7 +418,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         m = session.model
         model = {"name": m.name, "content_hash": m.content_hash, "kind": m.kind}
     res = ScenarioResult(cfg, sumo.backend, sumo.version, sorted(driven_types), dt, end, model,
-                         observed_types=sorted(observed), design="sumo")
+                         observed_types=sorted(observed), design="sumo",
+                         left_to_sumo=left_to_sumo)
     idmap = IdMap()
     no_leader_length = session.model.default_leader_length_m if session is not None else 0.0
     vtype_params = _Types(T)

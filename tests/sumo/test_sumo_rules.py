@@ -158,7 +158,10 @@ class Compare(unittest.TestCase):
         r = json.loads((out / "bench.json").read_text())
         self.assertEqual(r["vtypes"], ["*"], "none marked: every vType")
         self.assertEqual(r["repeat"], 2)
-        self.assertTrue(all(row["rounds"] == 2 for row in r["rows"]))
+        for row in r["rows"]:
+            self.assertEqual(row["rounds"], 2)
+            self.assertEqual(len(row["wall_s_rounds"]), 2)
+            self.assertEqual(row["wall_s"], sorted(row["wall_s_rounds"])[1])   # the median round
         runs = {row["run"]: row for row in r["rows"]}
         self.assertEqual(len(runs), 5)
         base = runs["sumo program alone"]["wall_s"]
@@ -304,6 +307,32 @@ class Shares(unittest.TestCase):
         blamed = t["blended_by_input"]
         self.assertGreater(t["blended_vehicle_steps"], 500, "the queue stands 100 s or more")
         self.assertGreater(blamed["spacing"], 0.9 * t["blended_vehicle_steps"], blamed)
+
+    def test_every_vtype_means_every_road_vtype(self):
+        # `--vtypes '*'` (compare and null on a network nobody marked) drives the road vTypes;
+        # a tram's is left to SUMO's own model, and the summary says so.
+        d = tmpdir("road-only")
+        straight_road(d, 1500, "15")
+        (d / "r.rou.xml").write_text(
+            '<routes><vType id="car"/><vType id="streetcar" vClass="tram" length="30"/>'
+            '<route id="r" edges="ab"/>'
+            '<flow id="c" type="car" route="r" begin="0" end="100" period="5"/>'
+            '<flow id="t" type="streetcar" route="r" begin="3" end="100" period="20"/>'
+            '</routes>')
+        (d / "run.sumocfg").write_text(
+            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
+            '</input><time><end value="250"/><step-length value="0.5"/></time></configuration>')
+        t = self.scenario(str(d / "run.sumocfg"), "--vtypes", "*")
+        left = t["vtypes_left_to_sumo"]
+        self.assertEqual(left["streetcar"], "tram")
+        self.assertEqual(left.get("DEFAULT_PEDTYPE"), "pedestrian")   # SUMO's built-in
+        from platoon_bridge.sumo_rules import NOT_ROAD_CLASSES
+        self.assertTrue(set(left.values()) <= NOT_ROAD_CLASSES, left)
+        self.assertIn("car", t["driven_vtypes"])
+        self.assertNotIn("streetcar", t["driven_vtypes"])
+        self.assertNotIn("streetcar", t["shares_by_vtype"])
+        self.assertGreater(t["shares_by_vtype"]["car"]["learned_vehicle_steps"], 0)
+        self.assertGreaterEqual(t["arrived"], 20 + 4)   # the cars and the trams, SUMO's own
 
     def test_a_freeway_leaves_the_domain_by_speed(self):
         # The shipped model knows congested I-80 (speeds up to 14.3 m/s, a 3.6 m/s margin;
