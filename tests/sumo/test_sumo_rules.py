@@ -53,6 +53,43 @@ def straight_road(d: Path, length_m: int, speed: str) -> None:
     assert p.returncode == 0, p.stderr
 
 
+# A driven platoon of SUMO-default cars (Krauss with ``sigma``) behind a slow car that makes
+# ``stops`` (``<stop>`` elements) on the one-lane road of :func:`one_lane`.
+QUEUE_BEHIND_A_STOP = (
+    '<vType id="slow" maxSpeed="8" sigma="0"/><vType id="car" sigma="{sigma}">'
+    '<param key="platoon.driven" value="true"/></vType><route id="r" edges="ab"/>'
+    '<vehicle id="lead" type="slow" route="r" depart="0" departSpeed="8">{stops}</vehicle>'
+    '<flow id="f" type="car" route="r" begin="2" end="40" period="4" departSpeed="8"/>')
+
+
+def one_lane(name: str, length_m: int, speed: str, routes: str, end_s: int) -> str:
+    """A .sumocfg of ``routes`` (the inside of ``<routes>``) on :func:`straight_road`, ``end_s``
+    s at 0.5 s steps, in a fresh folder; returns its path."""
+    d = tmpdir(name)
+    straight_road(d, length_m, speed)
+    (d / "r.rou.xml").write_text(f"<routes>{routes}</routes>")
+    (d / "run.sumocfg").write_text(
+        '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
+        f'</input><time><end value="{end_s}"/><step-length value="0.5"/></time></configuration>')
+    return str(d / "run.sumocfg")
+
+
+def small_signalised_grid(name: str) -> Path:
+    """netgenerate's 3×3 grid of signalised junctions (200 m, 2 lanes), SUMO's default cars."""
+    return generated(tmpdir(name), "1.0", "--grid", "--grid.number", "3", "--grid.length", "200",
+                     "--default.lanenumber", "2", "--default-junction-type", "traffic_light")
+
+
+def with_drop_in_server(*args: str) -> subprocess.CompletedProcess:
+    """``run_bridge(*args, --server …)`` against a `platoon serve --model drop-in-residual`
+    started for it and stopped after."""
+    srv = LocalServer(model="drop-in-residual", binary=binary()).start()
+    try:
+        return run_bridge(*args, "--server", srv.address)
+    finally:
+        srv.stop()
+
+
 class NullTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -94,16 +131,10 @@ class Compare(unittest.TestCase):
     over the same seeds, on a network nobody marked (every vType driven)."""
 
     def test_compare_on_a_signalised_grid(self):
-        cfg = generated(tmpdir("compare-grid-net"), "1.0", "--grid", "--grid.number", "3",
-                        "--grid.length", "200", "--default.lanenumber", "2",
-                        "--default-junction-type", "traffic_light")
+        cfg = small_signalised_grid("compare-grid-net")
         out = tmpdir("compare-grid")
-        srv = LocalServer(model="drop-in-residual", binary=binary()).start()
-        try:
-            p = run_bridge("compare", "--config", str(cfg), "--server", srv.address,
-                           "--seeds", "2", "--end", "300", "--out", str(out))
-        finally:
-            srv.stop()
+        p = with_drop_in_server("compare", "--config", str(cfg), "--seeds", "2", "--end", "300",
+                                "--out", str(out))
         print(f"\ncompare:\n{p.stdout.strip()}", file=sys.stderr)
         self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
         r = json.loads((out / "compare.json").read_text())
@@ -143,16 +174,10 @@ class Compare(unittest.TestCase):
     def test_bench_on_a_users_scenario(self):
         # `bench --config`: a user's scenario five ways, one run each (times are measured and
         # printed, never asserted): the rows, their ratios and the bridge runs' split.
-        cfg = generated(tmpdir("bench-grid-net"), "1.0", "--grid", "--grid.number", "3",
-                        "--grid.length", "200", "--default.lanenumber", "2",
-                        "--default-junction-type", "traffic_light")
+        cfg = small_signalised_grid("bench-grid-net")
         out = tmpdir("bench-grid")
-        srv = LocalServer(model="drop-in-residual", binary=binary()).start()
-        try:
-            p = run_bridge("bench", "--config", str(cfg), "--server", srv.address, "--end",
-                           "200", "--seed", "1", "--repeat", "2", "--out", str(out))
-        finally:
-            srv.stop()
+        p = with_drop_in_server("bench", "--config", str(cfg), "--end", "200", "--seed", "1",
+                                "--repeat", "2", "--out", str(out))
         print(f"\nbench --config:\n{p.stdout.strip()}", file=sys.stderr)
         self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
         r = json.loads((out / "bench.json").read_text())
@@ -255,20 +280,10 @@ class Shares(unittest.TestCase):
         # speed less its dawdling draw is never below the commanded result: the model drives
         # every command. (Read without the draw, SUMO's own speed handed 3,881 of the 5,598
         # commands here to the dawdling model, and 84 % on SUMO's A10 motorway.)
-        d = tmpdir("dawdling")
-        straight_road(d, 4000, "25")
-        (d / "r.rou.xml").write_text(
-            '<routes><vType id="slow" maxSpeed="8" sigma="0"/><vType id="car" sigma="0.5">'
-            '<param key="platoon.driven" value="true"/></vType><route id="r" edges="ab"/>'
-            '<vehicle id="lead" type="slow" route="r" depart="0" departSpeed="8">'
-            '<stop lane="ab_0" endPos="600" duration="30"/><stop lane="ab_0" endPos="1200" '
-            'duration="30"/></vehicle>'
-            '<flow id="f" type="car" route="r" begin="2" end="40" period="4" departSpeed="8"/>'
-            '</routes>')
-        (d / "run.sumocfg").write_text(
-            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
-            '</input><time><end value="300"/><step-length value="0.5"/></time></configuration>')
-        t = self.scenario(str(d / "run.sumocfg"))
+        cfg = one_lane("dawdling", 4000, "25", QUEUE_BEHIND_A_STOP.format(
+            sigma="0.5", stops='<stop lane="ab_0" endPos="600" duration="30"/>'
+                               '<stop lane="ab_0" endPos="1200" duration="30"/>'), 300)
+        t = self.scenario(cfg)
         self.assertGreater(t["commanded_vehicle_steps"], 1000)
         self.assertEqual(t["safety_changed_by_cause"]["sumo_lane_change_or_rule"], 0)
 
@@ -283,25 +298,10 @@ class Shares(unittest.TestCase):
         low = card["domain"]["spacing_m"]["low"]
         self.assertGreater(low, 2.5 + 4.7, "the premise: the queue is below the domain")
         self.assertLess(low, 2.5 + 5.0, "the premise: at the true length it would be inside")
-        d = tmpdir("queue-blame")
-        straight_road(d, 2000, "25")
-        (d / "r.rou.xml").write_text(
-            '<routes><vType id="slow" maxSpeed="8" sigma="0"/><vType id="car" sigma="0">'
-            '<param key="platoon.driven" value="true"/></vType><route id="r" edges="ab"/>'
-            '<vehicle id="lead" type="slow" route="r" depart="0" departSpeed="8">'
-            '<stop lane="ab_0" endPos="900" duration="200"/></vehicle>'
-            '<flow id="f" type="car" route="r" begin="2" end="40" period="4" departSpeed="8"/>'
-            '</routes>')
-        (d / "run.sumocfg").write_text(
-            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
-            '</input><time><end value="250"/><step-length value="0.5"/></time></configuration>')
+        cfg = one_lane("queue-blame", 2000, "25", QUEUE_BEHIND_A_STOP.format(
+            sigma="0", stops='<stop lane="ab_0" endPos="900" duration="200"/>'), 250)
         out = tmpdir("queue-blame-out")
-        srv = LocalServer(model="drop-in-residual", binary=binary()).start()
-        try:
-            p = run_bridge("scenario", "--config", str(d / "run.sumocfg"), "--server",
-                           srv.address, "--out", str(out))
-        finally:
-            srv.stop()
+        p = with_drop_in_server("scenario", "--config", cfg, "--out", str(out))
         self.assertEqual(p.returncode, 0, p.stderr[-3000:])
         t = json.loads((out / "summary.json").read_text())
         blamed = t["blended_by_input"]
@@ -311,18 +311,13 @@ class Shares(unittest.TestCase):
     def test_every_vtype_means_every_road_vtype(self):
         # `--vtypes '*'` (compare and null on a network nobody marked) drives the road vTypes;
         # a tram's is left to SUMO's own model, and the summary says so.
-        d = tmpdir("road-only")
-        straight_road(d, 1500, "15")
-        (d / "r.rou.xml").write_text(
-            '<routes><vType id="car"/><vType id="streetcar" vClass="tram" length="30"/>'
-            '<route id="r" edges="ab"/>'
-            '<flow id="c" type="car" route="r" begin="0" end="100" period="5"/>'
-            '<flow id="t" type="streetcar" route="r" begin="3" end="100" period="20"/>'
-            '</routes>')
-        (d / "run.sumocfg").write_text(
-            '<configuration><input><net-file value="net.net.xml"/><route-files value="r.rou.xml"/>'
-            '</input><time><end value="250"/><step-length value="0.5"/></time></configuration>')
-        t = self.scenario(str(d / "run.sumocfg"), "--vtypes", "*")
+        cfg = one_lane("road-only", 1500, "15",
+                       '<vType id="car"/><vType id="streetcar" vClass="tram" length="30"/>'
+                       '<route id="r" edges="ab"/>'
+                       '<flow id="c" type="car" route="r" begin="0" end="100" period="5"/>'
+                       '<flow id="t" type="streetcar" route="r" begin="3" end="100" period="20"/>',
+                       250)
+        t = self.scenario(cfg, "--vtypes", "*")
         left = t["vtypes_left_to_sumo"]
         self.assertEqual(left["streetcar"], "tram")
         self.assertEqual(left.get("DEFAULT_PEDTYPE"), "pedestrian")   # SUMO's built-in
