@@ -288,12 +288,10 @@ def cmd_bench(a) -> int:
 def _bench_config(a) -> int:
     """``bench --config``: a user's scenario, SUMO alone against the bridge (bench.run_config)."""
     from . import bench, scenario
-    from .sumo_rules import marked_vtypes
+    from .sumo_rules import driven_vtypes_arg
     cfg = scenario.resolve_config(a.config)
     end = scenario.run_end(cfg, a.end)
-    vtypes = [s for s in (a.vtypes or "").split(",") if s]
-    if not vtypes and not marked_vtypes(cfg):
-        vtypes = ["*"]   # as compare: a network nobody marked has every vType driven
+    vtypes = driven_vtypes_arg(cfg, a.vtypes)
     rows = bench.run_config(cfg, end, vtypes, a.seed,
                             lambda: _session(a, f"platoon_bridge bench {cfg.name}",
                                              scenario.step_length(cfg), drop_in=True),
@@ -414,9 +412,7 @@ def parser() -> argparse.ArgumentParser:
                                     "tripinfo-output; exit 1 when a measure is off")
     _server_args(n, "sumo-idm")
     n.add_argument("--config", required=True, help="`ring`, `onramp` (shipped) or a .sumocfg path")
-    n.add_argument("--design", choices=("sumo",), default="sumo",
-                   help="the bridge's design (the only one; see scenario --help)")
-    n.add_argument("--twin", action="store_true", help="bounding twins (see scenario --help)")
+    _design_args(n)
     _seeds_args(n, 5, "SUMO-alone runs", "null")
     n.set_defaults(func=cmd_null)
 

@@ -23,30 +23,11 @@ from pathlib import Path
 
 from . import scenario
 from .errors import EXIT_OK, SumoError, UsageError
-from .nulltest import REL_TOL, read_statistics
+from .nulltest import REL_TOL, STATISTICS, read_statistics
 from .output import write_atomically
 from .sim import NEUTRAL_FLAGS, sumo_binary
-from .sumo_rules import marked_vtypes
+from .sumo_rules import driven_vtypes_arg
 
-# (label, statistic-output element, attribute): every measure SUMO 1.15 writes there.
-MEASURES = (
-    ("inserted", "vehicles", "inserted"),
-    ("still running at the end", "vehicles", "running"),
-    ("waiting to be inserted at the end", "vehicles", "waiting"),
-    ("trips (arrived)", "vehicleTripStatistics", "count"),
-    ("mean route length m", "vehicleTripStatistics", "routeLength"),
-    ("mean trip speed m/s", "vehicleTripStatistics", "speed"),
-    ("mean trip duration s", "vehicleTripStatistics", "duration"),
-    ("mean time loss s", "vehicleTripStatistics", "timeLoss"),
-    ("mean waiting time s", "vehicleTripStatistics", "waitingTime"),
-    ("mean depart delay s", "vehicleTripStatistics", "departDelay"),
-    ("collisions", "safety", "collisions"),
-    ("emergency stops", "safety", "emergencyStops"),
-    ("teleports", "teleports", "total"),
-    ("teleports: jam", "teleports", "jam"),
-    ("teleports: yield", "teleports", "yield"),
-    ("teleports: wrong lane", "teleports", "wrongLane"),
-)
 # Per vType, from tripinfo-output (arrived vehicles).
 TRIP_MEASURES = ("trips", "mean trip speed m/s", "mean time loss s", "mean waiting time s")
 
@@ -135,15 +116,13 @@ def run(a, open_session) -> int:
         raise UsageError(f"--seeds {a.seeds}: at least one seed")
     a.out.mkdir(parents=True, exist_ok=True)
     end = scenario.run_end(cfg, a.end)
-    vtypes = [s for s in (a.vtypes or "").split(",") if s]
-    if not vtypes and not marked_vtypes(cfg):
-        vtypes = ["*"]   # a network nobody marked (any public one): every vType is driven
+    vtypes = driven_vtypes_arg(cfg, a.vtypes)
     seeds = list(range(a.seed, a.seed + a.seeds))
     alone, alone_types, alone_wall = [], [], []
     for seed in seeds:
         print(f"compare: SUMO alone, seed {seed} …", flush=True)
         stat, trip, wall = sumo_alone(cfg, seed, end, a.out)
-        alone.append(read_statistics(stat, MEASURES))
+        alone.append(read_statistics(stat, STATISTICS))
         alone_types.append(read_trips_by_vtype(trip))
         alone_wall.append(wall)
     model, model_types, model_wall, summaries = [], [], [], []
@@ -162,7 +141,7 @@ def run(a, open_session) -> int:
                     f"{cfg.name}: the server drove no vehicle (driven vTypes: "
                     f"{', '.join(res.driven_types) or 'none'}; mark a vType with <param "
                     f"key=\"platoon.driven\" value=\"true\"/>, or pass --vtypes A,B or '*')")
-            model.append(read_statistics(stat, MEASURES))
+            model.append(read_statistics(stat, STATISTICS))
             model_types.append(read_trips_by_vtype(trip))
             summaries.append(scenario.summary(res))
     # The driven vTypes that had vehicles (SUMO's built-in default types are always defined).

@@ -22,17 +22,29 @@ from . import scenario
 from .errors import EXIT_OK, EXIT_REGRESSION
 from .output import write_atomically
 
-# (label, statistic-output element, attribute) — SUMO's own measures.
-MEASURES = (
+# (label, statistic-output element, attribute): every measure SUMO 1.15 writes there.
+STATISTICS = (
     ("inserted", "vehicles", "inserted"),
+    ("still running at the end", "vehicles", "running"),
+    ("waiting to be inserted at the end", "vehicles", "waiting"),
     ("trips (arrived)", "vehicleTripStatistics", "count"),
+    ("mean route length m", "vehicleTripStatistics", "routeLength"),
     ("mean trip speed m/s", "vehicleTripStatistics", "speed"),
     ("mean trip duration s", "vehicleTripStatistics", "duration"),
     ("mean time loss s", "vehicleTripStatistics", "timeLoss"),
     ("mean waiting time s", "vehicleTripStatistics", "waitingTime"),
+    ("mean depart delay s", "vehicleTripStatistics", "departDelay"),
     ("collisions", "safety", "collisions"),
+    ("emergency stops", "safety", "emergencyStops"),
     ("teleports", "teleports", "total"),
+    ("teleports: jam", "teleports", "jam"),
+    ("teleports: yield", "teleports", "yield"),
+    ("teleports: wrong lane", "teleports", "wrongLane"),
 )
+# The null test's measures, of those.
+MEASURES = tuple(m for m in STATISTICS if m[0] in (
+    "inserted", "trips (arrived)", "mean trip speed m/s", "mean trip duration s",
+    "mean time loss s", "mean waiting time s", "collisions", "teleports"))
 REL_TOL = 0.03
 # Shown beside the judged measures, not judged: the routes driven and the insertion delay (a
 # fraction of a second, where 3 % is a few milliseconds).

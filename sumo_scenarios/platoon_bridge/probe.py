@@ -6,8 +6,8 @@ settles on that situation); the acceleration the server answers at the last step
 model's response there (the drop-in frame SUMO gets: domain blend, fallback, the vehicle's
 accel and decel; no safe speed). Beside it, IDM with the vehicle's own parameters (a = accel,
 b = decel, v0 = the allowed speed, s0 = minGap, T = tau, δ = 4: what SUMO's IDM would ask in
-that situation, without its sub-steps), bounded by the vehicle's decel and accel as the server
-bounds the model. Where a car-following model is meant to hold an equilibrium — close a large
+that situation, without its sub-steps), bounded as the server's frame bounds the model
+(:func:`frame`: the vehicle's decel and accel, the allowed speed). Where a car-following model is meant to hold an equilibrium — close a large
 gap, open a short one — this table shows whether it does.
 
 ``--discharge N`` asks the question of a signalised city instead: how fast a standing queue of N
@@ -65,7 +65,7 @@ def probe(session, speeds: list[float], spacings: list[float], veh: dict, hold_s
         i = idm(v, s, veh["length"], veh["accel"], veh["decel"], veh["allowed"], veh["min_gap"],
                 veh["tau"])
         rows.append({"speed_mps": v, "spacing_m": s, "model_mps2": a, "model_weight": w,
-                     "idm_mps2": min(max(i, -veh["decel"]), veh["accel"])})
+                     "idm_mps2": frame(i, v, veh, dt)})
     return rows
 
 

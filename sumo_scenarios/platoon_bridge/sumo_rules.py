@@ -212,6 +212,15 @@ def marked_vtypes(cfg: Path) -> set[str]:
                    for p in el.iter("param"))}
 
 
+def driven_vtypes_arg(cfg: Path, spec: str | None) -> list[str]:
+    """The vTypes a ``--vtypes`` argument names (comma-separated), else the marked ones (``[]``),
+    else, on a network nobody marked (any public one), ``["*"]``: every road vType."""
+    vtypes = [s for s in (spec or "").split(",") if s]
+    if not vtypes and not marked_vtypes(cfg):
+        return ["*"]
+    return vtypes
+
+
 class _LaneInfo:
     """What the measures need of a lane, read once per lane (lanes do not change during a run):
     its length, and whether one of its links yields (minor link, stop sign, all-way stop)."""
