@@ -57,10 +57,30 @@ pub struct TrainArgs {
     /// `idm`: the paper's Table III IDM.
     #[arg(long, value_name = "IDM_DIR")]
     pub residual_on: Option<PathBuf>,
+    /// Bound the residual (with --residual-on) to ±B m/s²: the network's answer r enters as
+    /// B·tanh(r/B), so that the model stays within B of its IDM however far outside its data it
+    /// is asked, and cannot cancel IDM's pull towards its gap. Unbounded when not given.
+    #[arg(long, value_name = "B", requires = "residual_on")]
+    pub residual_bound: Option<f64>,
+    /// What a drop-in session (`platoon serve`, SUMO) adds the residual to (with
+    /// --residual-on): `trained`, the IDM it was trained on; `vehicle`, each vehicle's own IDM
+    /// (its vType's accel, decel, minGap and tau, its allowed speed as desired speed), so that a
+    /// vType's headway keeps its meaning. Offline scoring always uses the trained IDM.
+    #[arg(long, value_enum, default_value = "trained", requires = "residual_on")]
+    pub drop_in_base: DropInBaseArg,
     /// Checkpoint folder to write (weights.safetensors, model.json, training_log.csv,
     /// training_curve.svg).
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// `--drop-in-base`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum DropInBaseArg {
+    /// The IDM the network was trained on.
+    Trained,
+    /// Each vehicle's own IDM.
+    Vehicle,
 }
 
 /// Runs `platoon train`.
@@ -105,6 +125,7 @@ pub fn run(a: &TrainArgs) -> Result<()> {
         backend: a.backend,
         dt_s: a.training.prep.dt,
         base,
+        residual_bound: a.residual_bound,
     };
     tracing::info!(
         variant = %cfg.variant, schedule = %cfg.schedule, fit = fit.len(), validation = val.len(),
@@ -182,6 +203,11 @@ pub fn run(a: &TrainArgs) -> Result<()> {
     }
     if let Some(b) = base {
         ck = ck.with_base(b);
+        ck.residual_bound = a.residual_bound;
+        ck.drop_in_base = match a.drop_in_base {
+            DropInBaseArg::Trained => checkpoint::DropInBase::Trained,
+            DropInBaseArg::Vehicle => checkpoint::DropInBase::Vehicle,
+        };
     }
     let hash = checkpoint::save(&a.out, &ck)
         .with_context(|| format!("saving checkpoint to {}", a.out.display()))?;

@@ -120,6 +120,32 @@ impl CarFollowingModel for Ensemble {
         state: &mut [f32],
         accel: &mut [MetresPerSecondSquared],
     ) {
+        self.step_members(inputs, state, accel, |m, s, a| m.step(inputs, s, a));
+    }
+
+    fn step_vehicles(
+        &self,
+        inputs: &[FollowerInput],
+        limits: &[crate::drive::VehicleLimits],
+        state: &mut [f32],
+        accel: &mut [MetresPerSecondSquared],
+    ) {
+        assert_eq!(limits.len(), inputs.len(), "one limits per vehicle");
+        self.step_members(inputs, state, accel, |m, s, a| {
+            m.step_vehicles(inputs, limits, s, a)
+        });
+    }
+}
+
+impl Ensemble {
+    /// Steps every member with `step` on its part of each vehicle's state, and averages.
+    fn step_members(
+        &self,
+        inputs: &[FollowerInput],
+        state: &mut [f32],
+        accel: &mut [MetresPerSecondSquared],
+        step: impl Fn(&dyn CarFollowingModel, &mut [f32], &mut [MetresPerSecondSquared]),
+    ) {
         let n = inputs.len();
         let total = self.state_len();
         assert_eq!(state.len(), n * total, "state length");
@@ -135,7 +161,7 @@ impl CarFollowingModel for Ensemble {
             for row in state.chunks_exact(total.max(1)).take(n) {
                 scratch.extend_from_slice(&row[offset..offset + s]);
             }
-            m.step(inputs, &mut scratch, &mut out);
+            step(&**m, &mut scratch, &mut out);
             for (row, new) in state
                 .chunks_exact_mut(total.max(1))
                 .zip(scratch.chunks_exact(s.max(1)))

@@ -80,4 +80,22 @@ pub trait CarFollowingModel: Send + Sync {
         state: &mut [f32],
         accel: &mut [MetresPerSecondSquared],
     );
+
+    /// [`CarFollowingModel::step`] where each vehicle's own type and road are known (a drop-in
+    /// session: `limits[n]`, SUMO's vType and allowed speed). A model that is a residual on
+    /// *the vehicle's own IDM* uses them (`platoon_model::LstmModel::with_vehicle_base`); every
+    /// other model ignores them, which is this default.
+    ///
+    /// # Panics
+    /// As [`CarFollowingModel::step`], and when `limits` is not `[n]`.
+    fn step_vehicles(
+        &self,
+        inputs: &[FollowerInput],
+        limits: &[crate::drive::VehicleLimits],
+        state: &mut [f32],
+        accel: &mut [MetresPerSecondSquared],
+    ) {
+        assert_eq!(limits.len(), inputs.len(), "one limits per vehicle");
+        self.step(inputs, state, accel);
+    }
 }

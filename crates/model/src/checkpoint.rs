@@ -47,6 +47,12 @@
 //! does not know the field refuses the file (unknown fields are refused), rather than serving
 //! the residual alone as if it were the model.
 //!
+//! `residual_bound` (optional, m/s², > 0; only with `base`) bounds the residual: the network's
+//! answer `r` enters as `bound · tanh(r / bound)` (`platoon train --residual-bound`).
+//! `drop_in_base` (optional, only with `base`): `"trained"` (the default) or `"vehicle"`, which
+//! makes a drop-in session add the residual to each vehicle's own IDM instead of `base`
+//! ([`LstmModel::with_vehicle_base`]; `platoon train --drop-in-base`).
+//!
 //! `content_hash` is the lowercase hex SHA-256 of the bytes of `weights.safetensors` followed by
 //! the *canonical JSON* of every other field of `model.json`: the object with its keys sorted
 //! (by their UTF-8 bytes, at every depth), no whitespace, strings and numbers as `serde_json`
@@ -97,9 +103,43 @@ pub struct Checkpoint {
     /// The IDM the network is a residual on (`None`: the network alone; see
     /// [`LstmModel::with_base`]).
     pub base: Option<platoon_core::IdmParams>,
+    /// The bound of the residual, m/s² (`None`: unbounded; see
+    /// [`LstmModel::with_residual_bound`]).
+    pub residual_bound: Option<f64>,
+    /// What a drop-in session adds the residual to ([`LstmModel::with_vehicle_base`]).
+    pub drop_in_base: DropInBase,
     /// The verified content hash, set by [`load`]; ignored by [`save`], which computes and
     /// returns it.
     pub content_hash: Option<String>,
+}
+
+/// What a drop-in session adds a residual network's answer to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DropInBase {
+    /// The IDM the network was trained on (`base`), as offline.
+    #[default]
+    Trained,
+    /// Each vehicle's own IDM: its vType's accel, decel, minGap and tau, its allowed speed.
+    Vehicle,
+}
+
+impl DropInBase {
+    fn is_trained(&self) -> bool {
+        *self == DropInBase::Trained
+    }
+}
+
+impl<'de> Deserialize<'de> for DropInBase {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match String::deserialize(d)?.as_str() {
+            "trained" => Ok(DropInBase::Trained),
+            "vehicle" => Ok(DropInBase::Vehicle),
+            other => Err(serde::de::Error::custom(format!(
+                "drop_in_base is {other:?}; it must be \"trained\" or \"vehicle\""
+            ))),
+        }
+    }
 }
 
 /// What `platoon train` records in a checkpoint (`model.json`'s `training`): typed, so that
@@ -185,6 +225,8 @@ impl Checkpoint {
             training,
             domain: None,
             base: None,
+            residual_bound: None,
+            drop_in_base: DropInBase::Trained,
             content_hash: None,
         }
     }
@@ -207,7 +249,9 @@ impl Checkpoint {
             LstmModel::new(self.name, self.dt, self.normalizer, self.weights)?
                 .with_provenance(self.content_hash, self.training)
                 .with_domain(self.domain)
-                .with_base(self.base),
+                .with_base(self.base)
+                .with_residual_bound(self.residual_bound)
+                .with_vehicle_base(self.drop_in_base == DropInBase::Vehicle),
         )
     }
 }
@@ -337,6 +381,10 @@ struct Meta {
     /// does not know residuals refuses the file instead of serving the residual as the model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     base: Option<platoon_core::IdmParams>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    residual_bound: Option<f64>,
+    #[serde(default, skip_serializing_if = "DropInBase::is_trained")]
+    drop_in_base: DropInBase,
 }
 
 const META_FIELDS: [&str; 8] = [
@@ -386,6 +434,8 @@ pub fn save(dir: impl AsRef<Path>, checkpoint: &Checkpoint) -> Result<String, Ch
         training: checkpoint.training.clone(),
         domain: checkpoint.domain.clone(),
         base: checkpoint.base,
+        residual_bound: checkpoint.residual_bound,
+        drop_in_base: checkpoint.drop_in_base,
     };
     let json_err = |e: serde_json::Error| CheckpointError::Json {
         path: dir.join(META_FILE),
@@ -565,6 +615,26 @@ pub fn load(dir: impl AsRef<Path>) -> Result<Checkpoint, CheckpointError> {
         }
     }
 
+    if let Some(b) = meta.residual_bound
+        && !(b.is_finite() && b > 0.0)
+    {
+        return Err(invalid(format!(
+            "residual_bound is {b}; it must be a positive number of m/s²"
+        )));
+    }
+    if meta.base.is_none() {
+        if meta.residual_bound.is_some() {
+            return Err(invalid(
+                "residual_bound without base: only a residual on IDM has a bound".into(),
+            ));
+        }
+        if !meta.drop_in_base.is_trained() {
+            return Err(invalid(
+                "drop_in_base without base: only a residual on IDM has a base to replace".into(),
+            ));
+        }
+    }
+
     // weights.safetensors
     let tensors =
         SafeTensors::deserialize(&weights_bytes).map_err(|e| CheckpointError::Safetensors {
@@ -599,6 +669,8 @@ pub fn load(dir: impl AsRef<Path>) -> Result<Checkpoint, CheckpointError> {
         training: meta.training,
         domain: meta.domain,
         base: meta.base,
+        residual_bound: meta.residual_bound,
+        drop_in_base: meta.drop_in_base,
         content_hash: Some(recorded),
     })
 }

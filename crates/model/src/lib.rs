@@ -93,8 +93,8 @@ pub mod model;
 pub mod weights;
 
 pub use checkpoint::{
-    Checkpoint, CheckpointError, FORMAT_VERSION, INPUT_NAMES, META_FILE, OUTPUT_NAME, WEIGHTS_FILE,
-    load, load_for_dt, load_model, save,
+    Checkpoint, CheckpointError, DropInBase, FORMAT_VERSION, INPUT_NAMES, META_FILE, OUTPUT_NAME,
+    WEIGHTS_FILE, load, load_for_dt, load_model, save,
 };
 pub use model::{
     DT_TOLERANCE_S, Kernel, LstmModel, MAX_DEFAULT_THREADS, ModelError, PARALLEL_MIN_CHUNK,

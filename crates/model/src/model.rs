@@ -102,6 +102,8 @@ pub struct LstmModel {
     training: serde_json::Value,
     domain: Option<platoon_core::OperatingDomain>,
     base: Option<IdmParams>,
+    residual_bound: Option<f64>,
+    vehicle_base: bool,
     threads: usize,
 }
 
@@ -129,6 +131,8 @@ impl LstmModel {
             training: serde_json::Value::Null,
             domain: None,
             base: None,
+            residual_bound: None,
+            vehicle_base: false,
             threads: default_threads(),
         })
     }
@@ -208,12 +212,51 @@ impl LstmModel {
         self.base.as_ref()
     }
 
-    /// Adds the base IDM's acceleration to the network's, when the model is a residual.
+    /// Bounds the residual to ±`bound` m/s² (`None`: unbounded): the network's answer `r`
+    /// enters as `bound · tanh(r / bound)`, so that the model never strays more than `bound`
+    /// from its base IDM, however far outside its data it is asked (`platoon train
+    /// --residual-bound`). Only a residual ([`LstmModel::with_base`]) has a bound.
+    pub fn with_residual_bound(mut self, bound: Option<f64>) -> Self {
+        self.residual_bound = bound;
+        self
+    }
+
+    /// The bound of the residual, m/s² ([`LstmModel::with_residual_bound`]).
+    pub fn residual_bound(&self) -> Option<f64> {
+        self.residual_bound
+    }
+
+    /// In a drop-in session ([`CarFollowingModel::step_vehicles`]) the residual is added to
+    /// *each vehicle's own IDM* (its vType's accel, decel, minGap and tau; its allowed speed as
+    /// the desired speed: `platoon_core::drive::fallback_accel`) instead of the base it was
+    /// trained on. The base still drives offline generation and [`CarFollowingModel::step`],
+    /// where no vehicle type is known. Only a residual ([`LstmModel::with_base`]) can.
+    pub fn with_vehicle_base(mut self, vehicle_base: bool) -> Self {
+        self.vehicle_base = vehicle_base;
+        self
+    }
+
+    /// Whether a drop-in session adds the residual to the vehicle's own IDM
+    /// ([`LstmModel::with_vehicle_base`]).
+    pub fn vehicle_base(&self) -> bool {
+        self.vehicle_base && self.base.is_some()
+    }
+
+    /// The network's answers made the model's: bounded ([`LstmModel::with_residual_bound`]) and
+    /// added to the base IDM, when the model is a residual.
     fn add_base(&self, inputs: &[FollowerInput], accel: &mut [MetresPerSecondSquared]) {
         if let Some(p) = &self.base {
             for (a, inp) in accel.iter_mut().zip(inputs) {
-                *a = MetresPerSecondSquared(a.get() + p.acceleration(inp).get());
+                *a = MetresPerSecondSquared(self.bounded(a.get()) + p.acceleration(inp).get());
             }
+        }
+    }
+
+    /// `bound · tanh(r / bound)`, or `r` without a bound.
+    fn bounded(&self, r: f64) -> f64 {
+        match self.residual_bound {
+            Some(b) if self.base.is_some() => b * (r / b).tanh(),
+            _ => r,
         }
     }
 
@@ -238,8 +281,8 @@ impl LstmModel {
     /// The fast step on raw `f32` inputs, one thread, [`Kernel::Dispatched`]:
     /// `inputs[n] = (v m/s, Δv m/s, Δx m)`, not normalised; `state` is `[n · state_len]`, read
     /// and overwritten; `accel[n]` receives m/s². The network alone: for a residual model
-    /// ([`LstmModel::with_base`]) this is the residual, without the base IDM (which needs the
-    /// leader's length).
+    /// ([`LstmModel::with_base`]) this is the residual as the network gives it, unbounded and
+    /// without the base IDM (which needs the leader's length).
     ///
     /// # Panics
     /// When the slice lengths disagree.
@@ -482,6 +525,31 @@ impl CarFollowingModel for LstmModel {
             state,
             accel,
         );
+    }
+
+    /// With a vehicle base ([`LstmModel::with_vehicle_base`]): the bounded residual plus each
+    /// vehicle's own IDM (`platoon_core::drive::fallback_accel` with its limits, the leader as
+    /// `inputs` shows it). Otherwise [`CarFollowingModel::step`].
+    fn step_vehicles(
+        &self,
+        inputs: &[FollowerInput],
+        limits: &[platoon_core::drive::VehicleLimits],
+        state: &mut [f32],
+        accel: &mut [MetresPerSecondSquared],
+    ) {
+        assert_eq!(limits.len(), inputs.len(), "one limits per vehicle");
+        if !self.vehicle_base() {
+            return self.step(inputs, state, accel);
+        }
+        self.check_lengths(inputs.len(), state.len(), accel.len());
+        let threads = self.threads_for(inputs.len());
+        self.split(threads, inputs, state, accel, |i, s, a| {
+            fast::run_followers(&self.fast, true, i, s, a);
+        });
+        for ((a, inp), lim) in accel.iter_mut().zip(inputs).zip(limits) {
+            let base = platoon_core::drive::fallback_accel(inp, true, lim);
+            *a = MetresPerSecondSquared(self.bounded(a.get()) + base);
+        }
     }
 }
 

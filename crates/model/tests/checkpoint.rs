@@ -487,3 +487,97 @@ fn residual_checkpoints_add_their_base_idm() {
         assert!(err.contains(META_FILE), "{field}: {err}");
     }
 }
+
+/// A bounded residual on the vehicle's own IDM (`residual_bound`, `drop_in_base: "vehicle"`):
+/// both survive the round trip; offline the model stays within the bound of its trained base;
+/// in a drop-in step the same residual is added to each vehicle's own IDM instead; a model
+/// without a vehicle base ignores the vehicles; bad values are refused naming their field.
+#[test]
+fn bounded_residuals_on_the_vehicles_own_idm() {
+    use platoon_core::drive::{VehicleLimits, fallback_accel};
+    use platoon_core::{IdmParams, Metres, MetresPerSecond, Seconds as S};
+    use platoon_model::DropInBase;
+    let dir = tempfile::tempdir().unwrap();
+    let base = IdmParams::PAPER;
+    let bound = 0.2;
+    let mut ck = checkpoint(&PAPER_HIDDEN).with_base(base);
+    ck.residual_bound = Some(bound);
+    ck.drop_in_base = DropInBase::Vehicle;
+    save(dir.path(), &ck).unwrap();
+    let json = read_json(dir.path());
+    assert_eq!(json["residual_bound"], bound);
+    assert_eq!(json["drop_in_base"], "vehicle");
+    let back = load(dir.path()).unwrap();
+    assert_eq!(
+        (back.residual_bound, back.drop_in_base),
+        (Some(bound), DropInBase::Vehicle)
+    );
+    let model = back.into_model().unwrap();
+    assert!(model.vehicle_base());
+    assert_eq!(model.residual_bound(), Some(bound));
+
+    // SUMO's default passenger car on a 13.89 m/s street: not the trained base.
+    let car = VehicleLimits {
+        allowed_speed: MetresPerSecond(13.89),
+        accel: MetresPerSecondSquared(2.6),
+        decel: MetresPerSecondSquared(4.5),
+        emergency_decel: MetresPerSecondSquared(9.0),
+        min_gap: Metres(2.5),
+        time_headway: S(1.0),
+    };
+    let n = 13;
+    let inputs = bench_inputs(n, 9);
+    let limits = vec![car; n];
+    let s = model.state_len();
+    let (mut s1, mut s2) = (vec![0.0f32; n * s], vec![0.0f32; n * s]);
+    let zero = || vec![MetresPerSecondSquared::ZERO; n];
+    let (mut offline, mut drop_in) = (zero(), zero());
+    let mut hit = 0;
+    for _ in 0..3 {
+        model.step(&inputs, &mut s1, &mut offline);
+        model.step_vehicles(&inputs, &limits, &mut s2, &mut drop_in);
+        assert_eq!(s1, s2, "the state is the network's, whatever the base");
+        for k in 0..n {
+            let residual = offline[k].get() - base.acceleration(&inputs[k]).get();
+            assert!(residual.abs() <= bound + 1e-9, "vehicle {k}: {residual}");
+            hit += usize::from(residual.abs() > 0.5 * bound);
+            let want = fallback_accel(&inputs[k], true, &car) + residual;
+            assert!((drop_in[k].get() - want).abs() < 1e-9, "vehicle {k}");
+        }
+    }
+    assert!(
+        hit > 0,
+        "the bound was never approached: the test shows nothing"
+    );
+
+    // Trained base (the default): a drop-in step is the offline step.
+    let trained = Checkpoint {
+        drop_in_base: DropInBase::Trained,
+        ..ck.clone()
+    }
+    .into_model()
+    .unwrap();
+    let (mut s1, mut s2) = (vec![0.0f32; n * s], vec![0.0f32; n * s]);
+    trained.step(&inputs, &mut s1, &mut offline);
+    trained.step_vehicles(&inputs, &limits, &mut s2, &mut drop_in);
+    assert_eq!(offline, drop_in);
+
+    let keep = read_json(dir.path());
+    for (field, value, says) in [
+        ("residual_bound", json!(-1.0), "residual_bound"),
+        ("residual_bound", json!(0.0), "residual_bound"),
+        ("drop_in_base", json!("sumo"), "drop_in_base"),
+    ] {
+        let mut meta = keep.clone();
+        meta[field] = value;
+        write_json(dir.path(), &meta);
+        let err = load(dir.path()).unwrap_err().to_string();
+        assert!(err.contains(says), "{field}: {err}");
+        assert!(err.contains(META_FILE), "{field}: {err}");
+    }
+    let mut meta = keep.clone();
+    meta.as_object_mut().unwrap().remove("base");
+    write_json(dir.path(), &meta);
+    let err = load(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("without base"), "{err}");
+}

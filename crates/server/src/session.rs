@@ -408,6 +408,8 @@ impl Session {
         let start: Vec<f64> = self.model_inputs.iter().map(|m| m.speed.get()).collect();
         let sl = self.state_len;
         let mut clamped = Vec::with_capacity(n);
+        // Each vehicle's type and road, for a model that is a residual on the vehicle's own IDM.
+        let limits: Vec<drive::VehicleLimits> = self.situations.iter().map(|s| s.limits).collect();
         for j in 0..substeps {
             clamped.clear();
             clamped.extend(
@@ -415,9 +417,12 @@ impl Session {
                     .iter()
                     .map(|m| domain.map_or(*m, |d| d.clamp(m))),
             );
-            self.model
-                .model()
-                .step(&clamped, &mut self.state[..n * sl], &mut self.accel);
+            self.model.model().step_vehicles(
+                &clamped,
+                &limits,
+                &mut self.state[..n * sl],
+                &mut self.accel,
+            );
             for i in 0..n {
                 let a = self.accel[i].get();
                 if j == 0 {
@@ -584,6 +589,66 @@ mod tests {
             coarse.vehicle_state(1).unwrap().len(),
             half.vehicle_state(1).unwrap().len()
         );
+    }
+
+    /// A residual on the vehicle's own IDM gets each request's own vehicle: two vehicles in the
+    /// same situation (the same residual: same inputs, fresh state) but with tau 1 and 2 s are
+    /// answered apart by exactly what their own IDMs differ by; on the trained base alike.
+    #[test]
+    fn a_vehicle_base_residual_uses_each_vehicles_own_idm() {
+        let t = Instant::now();
+        let answers = |vehicle_base: bool| {
+            let model = platoon_model::LstmModel::new(
+                "test",
+                Seconds(0.5),
+                platoon_model::Normalizer::IDENTITY,
+                platoon_model::LstmWeights::random(&[8], 3),
+            )
+            .unwrap()
+            .with_base(Some(platoon_core::IdmParams::PAPER))
+            .with_residual_bound(Some(0.3))
+            .with_vehicle_base(vehicle_base);
+            let mut s = session_of(model, 10);
+            s.opts.drop_in = true;
+            s.opts.frame = drive::Frame::Simulator;
+            let mut r = request(0, &[1, 2]);
+            r.speed_mps = vec![10.0, 10.0];
+            r.allowed_speed_mps = vec![30.0, 30.0];
+            r.max_accel_mps2 = vec![2.6, 2.6];
+            r.decel_mps2 = vec![4.5, 4.5];
+            r.emergency_decel_mps2 = vec![9.0, 9.0];
+            r.min_gap_m = vec![2.5, 2.5];
+            r.time_headway_s = vec![1.0, 2.0];
+            r.leader_length_m = vec![5.0, 5.0];
+            let resp = s.step(batch(r), t).unwrap();
+            assert_eq!(resp.limited, vec![false, false]);
+            resp.acceleration
+        };
+        let car = |tau: f64| drive::VehicleLimits {
+            allowed_speed: MetresPerSecond(30.0),
+            accel: MetresPerSecondSquared(2.6),
+            decel: MetresPerSecondSquared(4.5),
+            emergency_decel: MetresPerSecondSquared(9.0),
+            min_gap: Metres(2.5),
+            time_headway: Seconds(tau),
+        };
+        // As the model sees the leader: a 4.7 m car at the true bumper gap, 20 − 5 = 15 m.
+        let seen = FollowerInput {
+            speed: MetresPerSecond(10.0),
+            leader_speed: MetresPerSecond(11.0),
+            spacing: Metres(15.0) + drive::DEFAULT_LEADER_LENGTH,
+            leader_length: drive::DEFAULT_LEADER_LENGTH,
+        };
+        let want = drive::fallback_accel(&seen, true, &car(1.0))
+            - drive::fallback_accel(&seen, true, &car(2.0));
+        assert!(want > 3.0, "the test needs taus that matter: {want}");
+        let own = answers(true);
+        assert!(
+            (own[0] - own[1] - want).abs() < 1e-9,
+            "{own:?}, want a difference of {want}"
+        );
+        let trained = answers(false);
+        assert_eq!(trained[0], trained[1]);
     }
 
     /// Drop-in answers respect the vehicle's limits and report the blend.

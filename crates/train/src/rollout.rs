@@ -8,6 +8,7 @@
 //! leader_i(t) = actual_{i−1}(t)             pair training (Algorithm 1: each follower behind its recorded leader)
 //!             = fed_{i−1}(t), actual for i=1  platoon training (Algorithm 2: the platoon interconnected)
 //! a_i(t)     = LSTM(v_fed, v_leader − v_fed, x_leader − x_fed; h_i)
+//!              [→ B·tanh(a/B)  for a residual bounded to ±B m/s²]
 //!              [+ IDM_base(v_fed, v_leader, x_leader − x_fed − length_leader)  for a residual model]
 //! v_i(t+1)   = max(0, v_fed + a·dt),   x_i(t+1) = x_fed + v_i(t+1)·dt   = generated_i(t+1)
 //! ```
@@ -17,6 +18,7 @@
 //! exactly the offline generation of `platoon_core::generate`.
 
 use crate::net::LstmNet;
+use burn::tensor::activation::tanh;
 use burn::tensor::{Device, Tensor, TensorData};
 use platoon_core::drive::DEFAULT_LEADER_LENGTH;
 use platoon_core::{IdmParams, PlatoonWindow};
@@ -77,8 +79,11 @@ impl RolloutBatch {
 }
 
 /// Rolls the network through a batch. `mask` `[B, I−1, T−1]` holds 1 where the actual state is
-/// fed and 0 where the generated one is; with `base`, the network is a residual on that IDM.
+/// fed and 0 where the generated one is; with `base`, the network is a residual on that IDM,
+/// and with `bound` (m/s², > 0) that residual is `bound · tanh(network / bound)`
+/// ([`platoon_model::LstmModel::with_residual_bound`]).
 /// Returns the generated follower positions `[B, I−1, T]` (sample 0 = the record).
+#[allow(clippy::too_many_arguments)]
 pub fn rollout(
     net: &LstmNet,
     batch: &RolloutBatch,
@@ -87,6 +92,7 @@ pub fn rollout(
     norm: &Normalizer,
     dt: f32,
     base: Option<&IdmParams>,
+    bound: Option<f32>,
 ) -> Tensor<3> {
     let [b, i, t] = batch.dims();
     let f = i - 1;
@@ -151,6 +157,10 @@ pub fn rollout(
             .reshape([b, f])
             .mul_scalar(norm.accel_std)
             .add_scalar(norm.accel_mean);
+        let a = match bound {
+            Some(b) => tanh(a.div_scalar(b)).mul_scalar(b),
+            None => a,
+        };
         let a = match base_accel {
             Some(idm) => a + idm,
             None => a,

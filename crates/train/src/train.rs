@@ -175,6 +175,11 @@ pub struct TrainConfig {
     /// IDM exactly and the network learns what IDM leaves unexplained.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base: Option<platoon_core::IdmParams>,
+    /// The bound of a residual network, m/s² (`None`, absent from older records: unbounded): the
+    /// network's answer `r` enters as `bound · tanh(r / bound)`, so that the model is never more
+    /// than `bound` away from its base IDM ([`platoon_model::LstmModel::with_residual_bound`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residual_bound: Option<f64>,
 }
 
 impl TrainConfig {
@@ -192,6 +197,7 @@ impl TrainConfig {
             backend: Backend::Flex,
             dt_s: 0.5,
             base: None,
+            residual_bound: None,
         }
     }
 }
@@ -306,11 +312,13 @@ pub fn closed_loop_metrics(
     norm: &Normalizer,
     dt: Seconds,
     base: Option<platoon_core::IdmParams>,
+    residual_bound: Option<f64>,
     windows: &[PlatoonWindow],
 ) -> Option<Metrics> {
     let model = LstmModel::new("validation", dt, *norm, weights.clone())
         .ok()?
-        .with_base(base);
+        .with_base(base)
+        .with_residual_bound(residual_bound);
     platoon_core::score::score(&model, windows)
         .ok()
         .map(|s| s.metrics)
@@ -348,6 +356,19 @@ pub fn train(
             "hidden sizes must be non-empty and positive, got {:?}",
             cfg.hidden
         )));
+    }
+    match (cfg.residual_bound, cfg.base) {
+        (Some(b), _) if !(b.is_finite() && b > 0.0) => {
+            return Err(TrainError::Config(format!(
+                "the residual bound must be a positive number of m/s², got {b}"
+            )));
+        }
+        (Some(_), None) => {
+            return Err(TrainError::Config(
+                "a residual bound needs a base IDM to be a residual on".into(),
+            ));
+        }
+        _ => {}
     }
     if cfg.epochs == 0
         || cfg.batch_size == 0
@@ -397,6 +418,7 @@ pub fn train(
                 &norm,
                 dt.get() as f32,
                 cfg.base.as_ref(),
+                cfg.residual_bound.map(|b| b as f32),
             );
             let loss = position_mse(x_gen, &batch);
             loss_sum += f64::from(loss.clone().into_scalar::<f32>());
@@ -409,8 +431,15 @@ pub fn train(
         let (val_mae_m, val_mmaae_m) = if val_windows.is_empty() {
             (f64::NAN, f64::NAN)
         } else {
-            closed_loop_metrics(&weights, &norm, dt, cfg.base, val_windows)
-                .map_or((f64::NAN, f64::NAN), |m| (m.mae_m, m.mmaae_m))
+            closed_loop_metrics(
+                &weights,
+                &norm,
+                dt,
+                cfg.base,
+                cfg.residual_bound,
+                val_windows,
+            )
+            .map_or((f64::NAN, f64::NAN), |m| (m.mae_m, m.mmaae_m))
         };
         // Select by validation MAE (by training loss when there is no validation set). A NaN
         // MAE (a diverged rollout) never wins.

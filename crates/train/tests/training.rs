@@ -90,6 +90,7 @@ fn epsilon_one_is_teacher_forcing() {
             model.normalizer(),
             0.5,
             None,
+            None,
         ));
         let mut worst = 0.0f64;
         for (b, w) in ws.iter().enumerate() {
@@ -136,6 +137,7 @@ fn epsilon_zero_is_closed_loop_generation() {
         true,
         model.normalizer(),
         0.5,
+        None,
         None,
     ));
     let generated = generate(
@@ -358,7 +360,8 @@ fn residual_on_idm_is_generation_and_starts_at_its_base() {
     let device = Backend::Flex.device();
     let refs: Vec<&PlatoonWindow> = ws[..8].iter().collect();
     let batch = RolloutBatch::new(&refs, &device);
-    for zero_head in [false, true] {
+    // A bound small enough that a random head's answers hit it.
+    for (zero_head, bound) in [(false, None), (true, None), (false, Some(0.02))] {
         device.seed(13);
         let mut net = LstmNet::new(&[10, 10, 5], &device);
         if zero_head {
@@ -367,7 +370,8 @@ fn residual_on_idm_is_generation_and_starts_at_its_base() {
         let norm = normalizer(&ws);
         let model = LstmModel::new("residual", Seconds(0.5), norm, net.to_weights())
             .unwrap()
-            .with_base(Some(base));
+            .with_base(Some(base))
+            .with_residual_bound(bound);
         let (x, [_, f, t]) = positions(rollout(
             &net,
             &batch,
@@ -376,13 +380,31 @@ fn residual_on_idm_is_generation_and_starts_at_its_base() {
             &norm,
             0.5,
             Some(&base),
+            bound.map(|b| b as f32),
         ));
         let generated = generate(&model, &ws[..8], opts).unwrap();
         let worst = worst_position_gap(&ws, &generated, &x, f, t);
         assert!(
             worst < 1e-3,
-            "zero head {zero_head}: training forward and generation differ by {worst} m"
+            "zero head {zero_head}, bound {bound:?}: training forward and generation differ by {worst} m"
         );
+        if let Some(b) = bound {
+            // Never further than the bound from the base IDM, step by step.
+            let inputs: Vec<FollowerInput> = platoon_core::drive::window_inputs(&ws[0]).collect();
+            let mut state = vec![0.0f32; inputs.len() * model.state_len()];
+            let mut acc = vec![MetresPerSecondSquared::ZERO; inputs.len()];
+            model.step(&inputs, &mut state, &mut acc);
+            let off: Vec<f64> = acc
+                .iter()
+                .zip(&inputs)
+                .map(|(a, inp)| (a.get() - base.acceleration(inp).get()).abs())
+                .collect();
+            assert!(off.iter().all(|d| *d <= b + 1e-9), "{off:?} beyond ±{b}");
+            assert!(
+                off.iter().any(|d| *d > 0.5 * b),
+                "the bound was never approached: {off:?}"
+            );
+        }
         if zero_head {
             // Step by step: the model's answer is the base IDM's plus the mean acceleration.
             let inputs: Vec<FollowerInput> = platoon_core::drive::window_inputs(&ws[0]).collect();
@@ -405,4 +427,24 @@ fn residual_on_idm_is_generation_and_starts_at_its_base() {
     let trained = train(&cfg, &ws[..16], &ws[16..], &mut |_| {}).unwrap();
     let (first, last) = (trained.log[0].train_loss, trained.log[5].train_loss);
     assert!(last < first, "loss {first} → {last} did not fall");
+}
+
+/// A residual bound that is no positive number, or one without a base to bound a residual on,
+/// is refused before any training, saying why.
+#[test]
+fn a_residual_bound_needs_a_base_and_a_positive_value() {
+    let ws = windows(4);
+    for (base, bound, says) in [
+        (Some(platoon_core::IdmParams::PAPER), -1.0, "positive"),
+        (Some(platoon_core::IdmParams::PAPER), f64::NAN, "positive"),
+        (None, 1.0, "needs a base"),
+    ] {
+        let cfg = TrainConfig {
+            base,
+            residual_bound: Some(bound),
+            ..small_config(1, Backend::Flex)
+        };
+        let err = train(&cfg, &ws[..2], &ws[2..], &mut |_| {}).unwrap_err().to_string();
+        assert!(err.contains(says), "{bound}: {err}");
+    }
 }
