@@ -28,7 +28,7 @@ def _server_args(p: argparse.ArgumentParser, default_model: str) -> None:
                    help="address of a running `platoon serve` (default %(default)s)")
     g.add_argument("--spawn-server", metavar="MODEL", nargs="?", const=default_model,
                    help="start a local `platoon serve --model MODEL` on a free loopback port "
-                        "for this run (drop-in-residual, int-lstm, drop-in-lstm, idm, sumo-idm "
+                        "for this run (drop-in-residual, drop-in-bounded, int-lstm, drop-in-lstm, idm, sumo-idm "
                         "or a checkpoint folder; with no MODEL: %(const)s); the binary is "
                         "$PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target "
                         "{release,debug}/platoon")

@@ -115,12 +115,15 @@ def discharge(session, n: int, veh: dict, hold_s: float, dt: float,
                "min_gap_m": col(veh["min_gap"]), "time_headway_s": col(veh["tau"]),
                "leader_decel_mps2": col(veh["decel"])}
 
-    def served(x, v):
+    def served(x, v, last):
+        # last: each vehicle's acceleration over the step before (SUMO's getAcceleration), its
+        # follower's leader_accel_mps2.
         r = session.step(ids, v[1:], v[:-1], [x[i - 1] - x[i] for i in range(1, n)],
-                         col(length), col(True), drop_in=drop_in)
+                         col(length), col(True),
+                         drop_in={**drop_in, "leader_accel_mps2": last[:-1]})
         return [frame(a, vi, veh, dt) for a, vi in zip(r.acceleration, v[1:])]
 
-    def idm_step(x, v):
+    def idm_step(x, v, last):
         return [frame(idm_dv(v[i], v[i - 1], x[i - 1] - x[i] - length, veh["accel"],
                              veh["decel"], veh["allowed"], veh["min_gap"], veh["tau"]), v[i],
                       veh, dt) for i in range(1, n)]
@@ -129,17 +132,20 @@ def discharge(session, n: int, veh: dict, hold_s: float, dt: float,
     for name, follow in (("model", served), ("idm", idm_step)):
         x = [-i * spacing0 for i in range(n)]   # fronts; the first at the stop line (x = 0)
         v = [0.0] * n
+        last = [0.0] * n
         if name == "model":
             for _ in range(max(1, round(hold_s / dt))):
-                follow(x, v)   # standing, the leader still: the state settles
+                follow(x, v, last)   # standing, the leader still: the state settles
         cross, moving = [None] * n, [None] * n
         min_gap = math.inf
         t = 0.0
         while t < duration_s - 1e-9 and cross[-1] is None:
-            acc = [min(veh["accel"], (veh["allowed"] - v[0]) / dt)] + follow(x, v)
+            acc = [min(veh["accel"], (veh["allowed"] - v[0]) / dt)] + follow(x, v, last)
             t += dt
             for i in range(n):
+                before = v[i]
                 v[i] = max(0.0, v[i] + acc[i] * dt)
+                last[i] = (v[i] - before) / dt
                 x[i] += v[i] * dt
                 if cross[i] is None and x[i] - length > 0.0:
                     # Within the step the position moves at the step's speed: the crossing is

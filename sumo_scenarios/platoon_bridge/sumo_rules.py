@@ -681,11 +681,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         sp = 0.0
                     lv = speeds[lid] if lid in speeds else V.getSpeed(lid)
                     # A leader braking harder than its decel right now may go on doing so.
+                    # Its acceleration of the last step extrapolates it where one step spans
+                    # several of the model's (a 1 s step, a 0.5 s model).
                     lp = prev_speeds.get(lid)
-                    if lp is not None and (lp - lv) / dt > ldecel:
-                        ldecel = (lp - lv) / dt
+                    la = 0.0 if lp is None else (lv - lp) / dt
+                    if -la > ldecel:
+                        ldecel = -la
                 else:
-                    lv, sp, ll, ldecel = v, 0.0, no_leader_length, decel
+                    lv, sp, ll, ldecel, la = v, 0.0, no_leader_length, decel, 0.0
                 # Who drives this step: the model behind a leader on its way, SUMO on a free
                 # road and where a junction is within the distance SUMO plans its approach over.
                 reach = _planning_distance(v, accel, decel, tau, dt)
@@ -700,14 +703,14 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 else:
                     who.append("")
                 rows.append((idmap.get(vid), v, lv, sp, ll, has, max(allowed, 1e-3), accel,
-                             decel, edecel, mingap, tau, ldecel))
+                             decel, edecel, mingap, tau, ldecel, la))
                 names.append(vid)
                 res.driven_speed_sum += v
             res.driven_vehicle_steps += len(rows)
             res.max_driven = max(res.max_driven, len(rows))
-            cols = [list(c) for c in zip(*rows)] if rows else [[] for _ in range(13)]
+            cols = [list(c) for c in zip(*rows)] if rows else [[] for _ in range(14)]
             req = dict(zip(("ids", "v", "lv", "s", "ll", "has", "allowed", "accel", "decel",
-                            "edecel", "mingap", "tau", "ldecel"), cols))
+                            "edecel", "mingap", "tau", "ldecel", "laccel"), cols))
         t_call = time.perf_counter()
         t_apply = None
         if drive and req["ids"]:
@@ -718,6 +721,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                                 "emergency_decel_mps2": req["edecel"],
                                 "min_gap_m": req["mingap"], "time_headway_s": req["tau"],
                                 "leader_decel_mps2": req["ldecel"],
+                                "leader_accel_mps2": req["laccel"],
                                 **({"idm_stepping_s": [steppings.get(type_of[n], 0.25)
                                                        for n in names]}
                                    if steppings is not None else {})})

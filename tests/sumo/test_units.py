@@ -142,13 +142,13 @@ class Probe(unittest.TestCase):
     acceleration, bounded by the vehicle's decel — the probe's own IDM column; and the drop-in
     model's row comes back for every grid point."""
 
-    def run_probe(self, model: str) -> dict:
+    def run_probe(self, model: str, tau: float = 1.5) -> dict:
         from platoon_bridge.server import LocalServer
-        out = tmpdir(f"probe-{model}")
+        out = tmpdir(f"probe-{model}-{tau}")
         srv = LocalServer(model=model, binary=binary()).start()
         try:
             p = run_bridge("probe", "--server", srv.address, "--accel", "1.4", "--decel", "2.0",
-                           "--vehicle-min-gap", "2", "--tau", "1.5", "--length", "4.7",
+                           "--vehicle-min-gap", "2", "--tau", str(tau), "--length", "4.7",
                            "--allowed", "30", "--speeds", "5,15,25", "--spacings",
                            "20,40,60,90", "--out", str(out))
         finally:
@@ -206,6 +206,27 @@ class Probe(unittest.TestCase):
         rc, r = self.run_discharge("idm", "--discharge", "5")
         self.assertEqual(rc, 2, r)
         self.assertIn("at least 6 vehicles", r["stderr"])
+
+    def test_a_vehicle_base_follows_the_vtypes_headway(self):
+        # drop-in-bounded adds its residual to the vehicle's own IDM: probed with tau 1 and 2 s,
+        # its answers differ by what the two IDMs differ by (the residual sees the same inputs;
+        # IDM's free term cancels). drop-in-residual adds its residual to the IDM it was trained
+        # on: the vType's tau does not reach it.
+        compared = 0
+        for model, follows in (("drop-in-bounded", True), ("drop-in-residual", False)):
+            one, two = self.run_probe(model, 1.0), self.run_probe(model, 2.0)
+            for a, b in zip(one["rows"], two["rows"]):
+                self.assertEqual((a["speed_mps"], a["spacing_m"]),
+                                 (b["speed_mps"], b["spacing_m"]))
+                inside = all(-2.0 + 1e-6 < r[k] < 1.4 - 1e-6 for r in (a, b)
+                             for k in ("model_mps2", "idm_mps2"))
+                if a["model_weight"] < 1.0 or b["model_weight"] < 1.0 or not inside:
+                    continue
+                compared += 1
+                want = a["idm_mps2"] - b["idm_mps2"] if follows else 0.0
+                self.assertAlmostEqual(a["model_mps2"] - b["model_mps2"], want, places=4,
+                                       msg=(model, a, b))
+        self.assertGreaterEqual(compared, 4, "too few grid points inside every bound")
 
     def test_probe_of_the_drop_in_model(self):
         r = self.run_probe("drop-in-residual")

@@ -64,8 +64,9 @@ pub struct TrainArgs {
     pub residual_bound: Option<f64>,
     /// What a drop-in session (`platoon serve`, SUMO) adds the residual to (with
     /// --residual-on): `trained`, the IDM it was trained on; `vehicle`, each vehicle's own IDM
-    /// (its vType's accel, decel, minGap and tau, its allowed speed as desired speed), so that a
-    /// vType's headway keeps its meaning. Offline scoring always uses the trained IDM.
+    /// (its vType's accel, decel, minGap and tau; the trained IDM's desired speed, the allowed
+    /// speed a limit), so that a vType's headway keeps its meaning. Offline scoring always uses
+    /// the trained IDM.
     #[arg(long, value_enum, default_value = "trained", requires = "residual_on")]
     pub drop_in_base: DropInBaseArg,
     /// Checkpoint folder to write (weights.safetensors, model.json, training_log.csv,

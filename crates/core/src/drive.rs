@@ -335,6 +335,12 @@ impl Situation {
         self.nearest().map(|(o, _)| o)
     }
 
+    /// Whether the obstacle the model is shown ([`Situation::model_input`]) is the stop point
+    /// (nearer than the leader, or without one).
+    pub fn stop_is_nearest(&self) -> bool {
+        matches!(self.nearest(), Some((_, true)))
+    }
+
     /// The nearest obstacle and whether it is the stop point.
     fn nearest(&self) -> Option<(Obstacle, bool)> {
         let leader = self.has_leader.then(|| Obstacle {

@@ -50,7 +50,8 @@
 //! `residual_bound` (optional, m/s², > 0; only with `base`) bounds the residual: the network's
 //! answer `r` enters as `bound · tanh(r / bound)` (`platoon train --residual-bound`).
 //! `drop_in_base` (optional, only with `base`): `"trained"` (the default) or `"vehicle"`, which
-//! makes a drop-in session add the residual to each vehicle's own IDM instead of `base`
+//! makes a drop-in session add the residual to each vehicle's own IDM (its vType's accel, decel,
+//! minGap and tau; `base`'s desired speed and δ) instead of `base`
 //! ([`LstmModel::with_vehicle_base`]; `platoon train --drop-in-base`).
 //!
 //! `content_hash` is the lowercase hex SHA-256 of the bytes of `weights.safetensors` followed by
@@ -120,7 +121,8 @@ pub enum DropInBase {
     /// The IDM the network was trained on (`base`), as offline.
     #[default]
     Trained,
-    /// Each vehicle's own IDM: its vType's accel, decel, minGap and tau, its allowed speed.
+    /// Each vehicle's own IDM: its vType's accel, decel, minGap and tau (the trained base's
+    /// desired speed and δ).
     Vehicle,
 }
 

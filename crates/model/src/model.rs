@@ -227,10 +227,14 @@ impl LstmModel {
     }
 
     /// In a drop-in session ([`CarFollowingModel::step_vehicles`]) the residual is added to
-    /// *each vehicle's own IDM* (its vType's accel, decel, minGap and tau; its allowed speed as
-    /// the desired speed: `platoon_core::drive::fallback_accel`) instead of the base it was
-    /// trained on. The base still drives offline generation and [`CarFollowingModel::step`],
-    /// where no vehicle type is known. Only a residual ([`LstmModel::with_base`]) can.
+    /// *each vehicle's own IDM* instead of the base it was trained on: the vType's accel, decel,
+    /// minGap and tau, with the trained base's desired speed and δ. The desired speed stays the
+    /// trained one because the residual learned its corrections against that base's free-road
+    /// pull (with the allowed speed as v0, a base trained at v0 40 m/s left the residual braking
+    /// cars below a 27.8 m/s limit: the suite's lane drop ran 17 % below SUMO's free-flow
+    /// speed); the allowed speed binds as the limit it is, in the drop-in frame. The trained
+    /// base still drives offline generation and [`CarFollowingModel::step`], where no vehicle
+    /// type is known. Only a residual ([`LstmModel::with_base`]) can.
     pub fn with_vehicle_base(mut self, vehicle_base: bool) -> Self {
         self.vehicle_base = vehicle_base;
         self
@@ -528,8 +532,8 @@ impl CarFollowingModel for LstmModel {
     }
 
     /// With a vehicle base ([`LstmModel::with_vehicle_base`]): the bounded residual plus each
-    /// vehicle's own IDM (`platoon_core::drive::fallback_accel` with its limits, the leader as
-    /// `inputs` shows it). Otherwise [`CarFollowingModel::step`].
+    /// vehicle's own IDM (its limits' accel, decel, minGap and tau, the trained base's desired
+    /// speed and δ; the leader as `inputs` shows it). Otherwise [`CarFollowingModel::step`].
     fn step_vehicles(
         &self,
         inputs: &[FollowerInput],
@@ -546,9 +550,16 @@ impl CarFollowingModel for LstmModel {
         self.split(threads, inputs, state, accel, |i, s, a| {
             fast::run_followers(&self.fast, true, i, s, a);
         });
+        let trained = self.base.expect("a vehicle base is a residual's");
         for ((a, inp), lim) in accel.iter_mut().zip(inputs).zip(limits) {
-            let base = platoon_core::drive::fallback_accel(inp, true, lim);
-            *a = MetresPerSecondSquared(self.bounded(a.get()) + base);
+            let base = IdmParams {
+                accel: lim.accel,
+                decel: lim.decel,
+                min_gap: lim.min_gap,
+                time_headway: lim.time_headway,
+                ..trained
+            };
+            *a = MetresPerSecondSquared(self.bounded(a.get()) + base.acceleration(inp).get());
         }
     }
 }

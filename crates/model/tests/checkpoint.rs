@@ -494,7 +494,7 @@ fn residual_checkpoints_add_their_base_idm() {
 /// without a vehicle base ignores the vehicles; bad values are refused naming their field.
 #[test]
 fn bounded_residuals_on_the_vehicles_own_idm() {
-    use platoon_core::drive::{VehicleLimits, fallback_accel};
+    use platoon_core::drive::VehicleLimits;
     use platoon_core::{IdmParams, Metres, MetresPerSecond, Seconds as S};
     use platoon_model::DropInBase;
     let dir = tempfile::tempdir().unwrap();
@@ -541,7 +541,15 @@ fn bounded_residuals_on_the_vehicles_own_idm() {
             let residual = offline[k].get() - base.acceleration(&inputs[k]).get();
             assert!(residual.abs() <= bound + 1e-9, "vehicle {k}: {residual}");
             hit += usize::from(residual.abs() > 0.5 * bound);
-            let want = fallback_accel(&inputs[k], true, &car) + residual;
+            // The vType's accel, decel, minGap and tau; the trained base's desired speed.
+            let own = IdmParams {
+                accel: car.accel,
+                decel: car.decel,
+                min_gap: car.min_gap,
+                time_headway: car.time_headway,
+                ..base
+            };
+            let want = own.acceleration(&inputs[k]).get() + residual;
             assert!((drop_in[k].get() - want).abs() < 1e-9, "vehicle {k}");
         }
     }

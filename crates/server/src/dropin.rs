@@ -24,6 +24,7 @@ pub struct DropInColumns {
     pass_distance_m: Vec<f64>,
     pass_time_s: Vec<f64>,
     idm_stepping_s: Vec<f64>,
+    leader_accel_mps2: Vec<f64>,
 }
 
 impl DropInColumns {
@@ -42,11 +43,12 @@ impl DropInColumns {
             pass_distance_m: take(&mut req.pass_distance_m),
             pass_time_s: take(&mut req.pass_time_s),
             idm_stepping_s: take(&mut req.idm_stepping_s),
+            leader_accel_mps2: take(&mut req.leader_accel_mps2),
         }
     }
 
     /// The arrays, by their proto names, with the rule each value must meet.
-    fn columns(&self) -> [(&'static str, &[f64], Rule); 11] {
+    fn columns(&self) -> [(&'static str, &[f64], Rule); 12] {
         [
             ("allowed_speed_mps", &self.allowed_speed_mps, Rule::Positive),
             ("max_accel_mps2", &self.max_accel_mps2, Rule::Positive),
@@ -71,6 +73,7 @@ impl DropInColumns {
             ),
             ("pass_time_s", &self.pass_time_s, Rule::PositiveOrInf),
             ("idm_stepping_s", &self.idm_stepping_s, Rule::Positive),
+            ("leader_accel_mps2", &self.leader_accel_mps2, Rule::Finite),
         ]
     }
 }
@@ -78,6 +81,7 @@ impl DropInColumns {
 /// What a value of a request must be (the one set of value rules of a step request).
 #[derive(Clone, Copy)]
 pub(crate) enum Rule {
+    Finite,
     Positive,
     PositiveOrInf,
     NonNegative,
@@ -105,6 +109,7 @@ impl Rule {
 
     fn ok(self, x: f64) -> bool {
         match self {
+            Rule::Finite => x.is_finite(),
             Rule::Positive => x.is_finite() && x > 0.0,
             Rule::PositiveOrInf => x == f64::INFINITY || (x.is_finite() && x > 0.0),
             Rule::NonNegative => x.is_finite() && x >= 0.0,
@@ -113,6 +118,7 @@ impl Rule {
     }
     fn need(self) -> &'static str {
         match self {
+            Rule::Finite => "finite",
             Rule::Positive => "finite and > 0",
             Rule::PositiveOrInf => "> 0, or +inf for none",
             Rule::NonNegative => "finite and ≥ 0",
@@ -191,6 +197,11 @@ impl DropInColumns {
     /// Vehicle `i`'s SUMO IDM sub-step length (the sumo-idm model's), default 0.25 s.
     pub(crate) fn idm_stepping(&self, i: usize) -> Seconds {
         at(&self.idm_stepping_s, i).map_or(platoon_core::drive::SUMO_IDM_STEPPING, Seconds)
+    }
+
+    /// Vehicle `i`'s leader's acceleration over the last simulation step (m/s²), default 0.
+    pub(crate) fn leader_accel(&self, i: usize) -> f64 {
+        at(&self.leader_accel_mps2, i).unwrap_or(0.0)
     }
 }
 
@@ -287,6 +298,29 @@ mod tests {
             cols(StepRequest::default()).idm_stepping(0),
             platoon_core::drive::SUMO_IDM_STEPPING
         );
+    }
+
+    /// A leader's acceleration may be any finite number (braking is negative), default 0.
+    #[test]
+    fn leader_accel_is_finite_and_defaults_to_zero() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let req = StepRequest {
+                leader_accel_mps2: vec![-3.0, bad],
+                ..Default::default()
+            };
+            let e = cols(req).validate(2).unwrap_err().to_string();
+            assert!(
+                e.contains("leader_accel_mps2[1]") && e.contains("finite"),
+                "{e}"
+            );
+        }
+        let c = cols(StepRequest {
+            leader_accel_mps2: vec![-3.0],
+            ..Default::default()
+        });
+        assert!(c.validate(1).is_ok());
+        assert_eq!(c.leader_accel(0), -3.0);
+        assert_eq!(cols(StepRequest::default()).leader_accel(0), 0.0);
     }
 
     #[test]

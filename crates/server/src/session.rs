@@ -383,8 +383,10 @@ impl Session {
     /// each vehicle's situation, then as many model steps as model-dt boundaries fall into this
     /// simulation step ([`dropin::model_steps`]; 0 = keep the held decision), on the inputs
     /// [`Situation::model_input`] shows, clamped to the model's domain. Over several model steps
-    /// the leader (or stop point) is extrapolated at constant speed and the follower integrated
-    /// with Euler at the model's dt; the held acceleration is then the mean over them.
+    /// the leader is extrapolated at its acceleration of the last simulation step (the request's
+    /// `leader_accel_mps2`, default 0: constant speed; its speed never below 0), a stop point
+    /// stands, and the follower is integrated with Euler at the model's dt; the held
+    /// acceleration is then the mean over them.
     fn drop_in_step(&mut self, batch: &StepBatch) {
         let n = batch.len();
         self.situations.clear();
@@ -406,6 +408,16 @@ impl Session {
         self.model_inputs
             .extend(self.situations.iter().map(|s| s.model_input().0));
         let start: Vec<f64> = self.model_inputs.iter().map(|m| m.speed.get()).collect();
+        let leader_accel: Vec<f64> = (0..n)
+            .map(|i| {
+                let s = &self.situations[i];
+                if s.has_leader && !s.stop_is_nearest() {
+                    batch.drop_in.leader_accel(i)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let sl = self.state_len;
         let mut clamped = Vec::with_capacity(n);
         // Each vehicle's type and road, for a model that is a residual on the vehicle's own IDM.
@@ -423,15 +435,17 @@ impl Session {
                 &mut self.state[..n * sl],
                 &mut self.accel,
             );
-            for i in 0..n {
+            for (i, &la) in leader_accel.iter().enumerate() {
                 let a = self.accel[i].get();
                 if j == 0 {
                     self.held[i] = a;
                 }
                 let m = &mut self.model_inputs[i];
                 let v = (m.speed.get() + a * dm).max(0.0);
-                m.spacing += Metres((m.leader_speed.get() - v) * dm);
+                let lv = (m.leader_speed.get() + la * dm).max(0.0);
+                m.spacing += Metres((lv - v) * dm);
                 m.speed = MetresPerSecond(v);
+                m.leader_speed = MetresPerSecond(lv);
             }
         }
         if substeps > 1 {
@@ -591,6 +605,71 @@ mod tests {
         );
     }
 
+    /// At a 1 s step over a 0.5 s model, the second model step sees the leader extrapolated at
+    /// the request's leader_accel_mps2 (constant speed without it), never below 0 m/s; a stop
+    /// point nearer than the leader stands whatever the leader does.
+    #[test]
+    fn sub_steps_extrapolate_the_leader_at_its_acceleration() {
+        use platoon_core::CarFollowingModel;
+        /// Answers Δv = leader speed − own speed: what its second sub-step sees, exactly.
+        struct DeltaV;
+        impl CarFollowingModel for DeltaV {
+            fn name(&self) -> &str {
+                "delta-v"
+            }
+            fn dt(&self) -> Option<Seconds> {
+                Some(Seconds(0.5))
+            }
+            fn state_len(&self) -> usize {
+                0
+            }
+            fn step(&self, i: &[FollowerInput], _: &mut [f32], a: &mut [MetresPerSecondSquared]) {
+                for (a, i) in a.iter_mut().zip(i) {
+                    *a = MetresPerSecondSquared(i.leader_speed.get() - i.speed.get());
+                }
+            }
+        }
+        let t = Instant::now();
+        // Two vehicles: (own speed, leader speed, leader acceleration, stop distance).
+        let held = |cars: [(f64, f64, f64, f64); 2]| {
+            let base = drop_in_session(1.0);
+            let mut s = Session::new(
+                "s".into(),
+                Arc::new(ServedModel::new(Arc::new(DeltaV))),
+                SessionOptions {
+                    frame: drive::Frame::Simulator,
+                    ..base.opts
+                },
+                base.metrics.clone(),
+            );
+            let mut r = request(0, &[1, 2]);
+            r.speed_mps = cars.iter().map(|c| c.0).collect();
+            r.leader_speed_mps = cars.iter().map(|c| c.1).collect();
+            r.leader_accel_mps2 = cars.iter().map(|c| c.2).collect();
+            r.stop_distance_m = cars.iter().map(|c| c.3).collect();
+            r.spacing_m = vec![40.0, 40.0];
+            r.max_accel_mps2 = vec![3.0, 3.0];
+            r.decel_mps2 = vec![4.5, 4.5];
+            r.emergency_decel_mps2 = vec![9.0, 9.0];
+            let a = s.step(batch(r), t).unwrap().acceleration;
+            [a[0], a[1]]
+        };
+        let inf = f64::INFINITY;
+        let close = |got: f64, want: f64| assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        // At constant speed: a1 = 11 − 10 = 1, v = 10.5, a2 = 11 − 10.5 = 0.5; held 0.75.
+        // Leader at +2 m/s²: 12 m/s at the second sub-step, a2 = 1.5; held 1.25.
+        let [constant, faster] = held([(10.0, 11.0, 0.0, inf), (10.0, 11.0, 2.0, inf)]);
+        close(constant, 0.75);
+        close(faster, 1.25);
+        // Leader at 0.4 m/s braking at 2 m/s²: 0 at the second sub-step, not −0.6.
+        // a1 = −0.6, v = 0.7, a2 = −0.7; held −0.65.
+        // A stop point 10 m ahead, nearer than the leader: it stands whatever the leader does.
+        // a1 = −1, v = 0.5, a2 = −0.5; held −0.75.
+        let [floored, stop] = held([(1.0, 0.4, -2.0, inf), (1.0, 5.0, 2.0, 10.0)]);
+        close(floored, -0.65);
+        close(stop, -0.75);
+    }
+
     /// A residual on the vehicle's own IDM gets each request's own vehicle: two vehicles in the
     /// same situation (the same residual: same inputs, fresh state) but with tau 1 and 2 s are
     /// answered apart by exactly what their own IDMs differ by; on the trained base alike.
@@ -632,7 +711,8 @@ mod tests {
             min_gap: Metres(2.5),
             time_headway: Seconds(tau),
         };
-        // As the model sees the leader: a 4.7 m car at the true bumper gap, 20 − 5 = 15 m.
+        // As the model sees the leader: a 4.7 m car at the true bumper gap, 20 − 5 = 15 m. (The
+        // trained base's desired speed, 30 m/s, is the allowed speed here: fallback_accel's v0.)
         let seen = FollowerInput {
             speed: MetresPerSecond(10.0),
             leader_speed: MetresPerSecond(11.0),

@@ -444,7 +444,9 @@ fn a_residual_bound_needs_a_base_and_a_positive_value() {
             residual_bound: Some(bound),
             ..small_config(1, Backend::Flex)
         };
-        let err = train(&cfg, &ws[..2], &ws[2..], &mut |_| {}).unwrap_err().to_string();
+        let err = train(&cfg, &ws[..2], &ws[2..], &mut |_| {})
+            .unwrap_err()
+            .to_string();
         assert!(err.contains(says), "{bound}: {err}");
     }
 }
