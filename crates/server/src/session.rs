@@ -676,6 +676,14 @@ mod tests {
     #[test]
     fn a_vehicle_base_residual_uses_each_vehicles_own_idm() {
         let t = Instant::now();
+        let car = |tau: f64| drive::VehicleLimits {
+            allowed_speed: MetresPerSecond(30.0),
+            accel: MetresPerSecondSquared(2.6),
+            decel: MetresPerSecondSquared(4.5),
+            emergency_decel: MetresPerSecondSquared(9.0),
+            min_gap: Metres(2.5),
+            time_headway: Seconds(tau),
+        };
         let answers = |vehicle_base: bool| {
             let model = platoon_model::LstmModel::new(
                 "test",
@@ -692,24 +700,11 @@ mod tests {
             s.opts.frame = drive::Frame::Simulator;
             let mut r = request(0, &[1, 2]);
             r.speed_mps = vec![10.0, 10.0];
-            r.allowed_speed_mps = vec![30.0, 30.0];
-            r.max_accel_mps2 = vec![2.6, 2.6];
-            r.decel_mps2 = vec![4.5, 4.5];
-            r.emergency_decel_mps2 = vec![9.0, 9.0];
-            r.min_gap_m = vec![2.5, 2.5];
-            r.time_headway_s = vec![1.0, 2.0];
             r.leader_length_m = vec![5.0, 5.0];
+            with_vehicles(&mut r, &[car(1.0), car(2.0)]);
             let resp = s.step(batch(r), t).unwrap();
             assert_eq!(resp.limited, vec![false, false]);
             resp.acceleration
-        };
-        let car = |tau: f64| drive::VehicleLimits {
-            allowed_speed: MetresPerSecond(30.0),
-            accel: MetresPerSecondSquared(2.6),
-            decel: MetresPerSecondSquared(4.5),
-            emergency_decel: MetresPerSecondSquared(9.0),
-            min_gap: Metres(2.5),
-            time_headway: Seconds(tau),
         };
         // As the model sees the leader: a 4.7 m car at the true bumper gap, 20 − 5 = 15 m. (The
         // trained base's desired speed, 30 m/s, is the allowed speed here: fallback_accel's v0.)
@@ -770,12 +765,15 @@ mod tests {
             base.metrics.clone(),
         );
         let mut r = request(0, &[1, 2]);
-        r.allowed_speed_mps = vec![13.89, 30.0];
-        r.max_accel_mps2 = vec![2.6, 1.0];
-        r.decel_mps2 = vec![4.5, 2.0];
-        r.emergency_decel_mps2 = vec![9.0, 9.0];
-        r.min_gap_m = vec![2.5, 2.0];
-        r.time_headway_s = vec![1.0, 1.5];
+        let city_car = drive::VehicleLimits {
+            allowed_speed: MetresPerSecond(13.89),
+            accel: MetresPerSecondSquared(2.6),
+            decel: MetresPerSecondSquared(4.5),
+            min_gap: Metres(2.5),
+            time_headway: Seconds(1.0),
+            ..drive::VehicleLimits::PAPER_CAR
+        };
+        with_vehicles(&mut r, &[city_car, drive::VehicleLimits::PAPER_CAR]);
         r.leader_length_m = vec![5.0, 5.0];
         let resp = s.step(batch(r.clone()), t).unwrap();
         assert_eq!(resp.model_weight, vec![1.0, 1.0]);
@@ -889,6 +887,17 @@ mod tests {
             },
             Arc::new(Metrics::default()),
         )
+    }
+
+    /// Sets the request's drop-in vehicle columns from one vType's limits per vehicle.
+    fn with_vehicles(r: &mut StepRequest, cars: &[drive::VehicleLimits]) {
+        let col = |f: fn(&drive::VehicleLimits) -> f64| cars.iter().map(f).collect::<Vec<_>>();
+        r.allowed_speed_mps = col(|c| c.allowed_speed.get());
+        r.max_accel_mps2 = col(|c| c.accel.get());
+        r.decel_mps2 = col(|c| c.decel.get());
+        r.emergency_decel_mps2 = col(|c| c.emergency_decel.get());
+        r.min_gap_m = col(|c| c.min_gap.get());
+        r.time_headway_s = col(|c| c.time_headway.get());
     }
 
     fn batch(r: StepRequest) -> StepBatch {
