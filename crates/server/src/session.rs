@@ -112,6 +112,9 @@ pub struct Session {
     accel: Vec<MetresPerSecondSquared>,
     situations: Vec<Situation>,
     model_inputs: Vec<FollowerInput>,
+    /// Each vehicle's limits (of `situations`), for a model that is a residual on the
+    /// vehicle's own IDM ([`platoon_core::CarFollowingModel::step_vehicles`]); reused.
+    limits: Vec<drive::VehicleLimits>,
 }
 
 impl std::fmt::Debug for Session {
@@ -153,6 +156,7 @@ impl Session {
             accel: Vec::new(),
             situations: Vec::new(),
             model_inputs: Vec::new(),
+            limits: Vec::new(),
         }
     }
 
@@ -408,20 +412,25 @@ impl Session {
         self.model_inputs
             .extend(self.situations.iter().map(|s| s.model_input().0));
         let start: Vec<f64> = self.model_inputs.iter().map(|m| m.speed.get()).collect();
-        let leader_accel: Vec<f64> = (0..n)
-            .map(|i| {
-                let s = &self.situations[i];
-                if s.has_leader && !s.stop_is_nearest() {
-                    batch.drop_in.leader_accel(i)
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        // Read only where a later sub-step sees the extrapolated leader.
+        let leader_accel: Vec<f64> = if substeps > 1 {
+            (0..n)
+                .map(|i| {
+                    let s = &self.situations[i];
+                    if s.has_leader && !s.stop_is_nearest() {
+                        batch.drop_in.leader_accel(i)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        } else {
+            vec![0.0; n]
+        };
         let sl = self.state_len;
         let mut clamped = Vec::with_capacity(n);
-        // Each vehicle's type and road, for a model that is a residual on the vehicle's own IDM.
-        let limits: Vec<drive::VehicleLimits> = self.situations.iter().map(|s| s.limits).collect();
+        self.limits.clear();
+        self.limits.extend(self.situations.iter().map(|s| s.limits));
         for j in 0..substeps {
             clamped.clear();
             clamped.extend(
@@ -431,7 +440,7 @@ impl Session {
             );
             self.model.model().step_vehicles(
                 &clamped,
-                &limits,
+                &self.limits,
                 &mut self.state[..n * sl],
                 &mut self.accel,
             );
