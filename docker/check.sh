@@ -20,7 +20,8 @@
 #                            cold release build the first time; writes $CHECK_WORK)
 #
 # Environment: PLATOON_DATA_DIR (recorded data for the replay shard; default ../shared/data),
-# CARGO_TARGET_DIR (default /var/tmp/platoon-target), CHECK_WORK (default /var/tmp/platoon-check).
+# CARGO_TARGET_DIR (default /var/tmp/platoon-target), CHECK_WORK (default /var/tmp/platoon-check),
+# CHECK_NEED_GB (free disk it refuses to start without, default 12: vfs copies whole images).
 # The ports 50061 and 9474 (the server container's, on the host network) and 50051 and 9464 (the
 # Deployment's, which podman publishes on the host) must be free.
 set -euo pipefail
@@ -34,10 +35,14 @@ TOKEN="check-token-$(od -An -N12 -tx1 /dev/urandom | tr -d ' \n')"
 BASE=localhost/debian:bookworm
 SERVER_IMAGE=platoon-server:0.1.0
 SUMO_IMAGE=platoon-sumo:0.1.0
+NEED_GB=${CHECK_NEED_GB:-12}
 COMPOSE_VERSION=1.6.0    # podman-compose from PyPI (Debian's 1.0.3 ignores internal networks)
 export PYTHONPATH="$REPO/sumo_scenarios"
 export PLATOON_BIN="$REPO/docker/dist/platoon"
 export PLATOON_DATA_DIR="$DATA"
+# The shipped models of this checkout, not of wherever the shared target last built the binary
+# (it falls back to its build-time source folder).
+export PLATOON_MODELS_DIR="$REPO/models"
 
 step() { echo "== check: $*"; }
 fail() { echo "docker/check.sh: FAILED: $*" >&2; exit 1; }
@@ -98,6 +103,14 @@ for port in 50051 9464 50061 9474; do
     if (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null; then fail "port $port is in use"; fi
 done
 test -d "$DATA/platoons" || fail "no recorded data at $DATA (set PLATOON_DATA_DIR)"
+# vfs stores every image and every container as a full copy: at the peak (a rebuilt SUMO image
+# beside the one it replaces, the build's own working copy and a running SUMO container) this
+# needs about 4 copies of the 2.4 GB SUMO image.
+storage=$(podman info --format '{{.Store.GraphRoot}}' 2>/dev/null || echo /var/lib/containers/storage)
+mkdir -p "$storage"
+free_gb=$(($(df --output=avail -k "$storage" | tail -1) / 1048576))
+((free_gb >= NEED_GB)) || fail "only $free_gb GB free under $storage, $NEED_GB GB needed (podman system df shows what podman holds; podman image prune removes untagged images)"
+note "disk: $free_gb GB free under $storage (needs $NEED_GB)"
 
 # --- 1. images ------------------------------------------------------------------------------------
 step "base image $BASE (debootstrap minbase from the mirror apt uses)"
@@ -125,10 +138,18 @@ note "binary: cargo build --release $(seconds_since "$t0") s (incremental), $(du
 build() {  # image dockerfile args...
     local image=$1 file=$2; shift 2
     local t0; t0=$(date +%s)
+    # The image this build replaces: removed once the new one is tagged, so that repeated runs on
+    # one machine do not pile up untagged copies (2.4 GB each for the SUMO image under vfs; a CI
+    # machine that had run this a score of times ran out of disk in the sweep Pods, 2026-12-22).
+    local old; old=$(podman image inspect "$image" --format '{{.Id}}' 2>/dev/null || true)
     # --layers=false: vfs copies the whole tree at every committed layer (minutes per image).
     podman build --network host --format docker --layers=false --ignorefile "$file.dockerignore" -f "$file" \
         -t "$image" "$@" . > "$WORK/build.$(basename "$file").log" 2>&1 \
         || { tail -20 "$WORK/build.$(basename "$file").log"; fail "podman build $file"; }
+    local id; id=$(podman image inspect "$image" --format '{{.Id}}')
+    if [ -n "$old" ] && [ "$old" != "$id" ]; then
+        podman rmi "$old" >/dev/null 2>&1 || note "the previous $image ($old) is still in use: kept"
+    fi
     local size; size=$(podman image inspect "$image" --format '{{.Size}}')
     note "image $image: built in $(seconds_since "$t0") s, $((size / 1000000)) MB"
     local user; user=$(podman image inspect "$image" --format '{{.Config.User}}')
@@ -279,6 +300,8 @@ run_pod() {  # pod.yaml name container
     podman kube play --network platoon-kube "$1" > "$WORK/kube-$2.log" 2>&1 || { cat "$WORK/kube-$2.log"; fail "kube play $2"; }
     local rc; rc=$(podman wait "$2-$3")
     podman logs "$2-$3" > "$WORK/kube-$2.out" 2>&1 || true
+    # Each finished Pod's containers hold a full copy of their image under vfs: freed at once.
+    podman kube down "$1" >/dev/null 2>&1 || true
     [ "$rc" = 0 ] || { tail -30 "$WORK/kube-$2.out"; fail "pod $2 exited with $rc"; }
 }
 
