@@ -12,7 +12,7 @@
 #      learned-vs-IDM table; without data (recorded data cannot ship with the project): says so;
 #   5. runs the shipped scenario suite (ring road at 0.1, 0.5 and 1.0 s steps, on-ramp, off-ramp, lane drop
 #      with trucks, urban arterial with traffic lights, unsignalised crossing, speed zone), each with the drop-in model
-#      (drop-in-residual: trained on every source, a residual on IDM) and
+#      (drop-in-bounded: trained on every source, a bounded residual on each vehicle's own IDM) and
 #      with SUMO's own model: a table of traffic measures, time-space diagrams, summaries.
 #
 # Each run of the bridge starts its own `platoon serve` on a free loopback port and stops it.
@@ -48,7 +48,7 @@ else
 fi
 
 step 5 "shipped scenario suite: learned (drop-in) vs SUMO's own model"
-$PY -m platoon_bridge suite --spawn-server drop-in-residual --out "$OUT/suite"
+$PY -m platoon_bridge suite --spawn-server drop-in-bounded --out "$OUT/suite"
 
 echo
 echo "== done in $(($(date +%s) - start)) s. Open:"

@@ -20,7 +20,7 @@
 #   bash scripts/sweep_generated.sh OUT --list     runs nothing: the units with their indices and
 #       their number (a Job's completions for one unit per index).
 # PLATOON_SWEEP_MODEL=MODEL: the model of the learned runs' local server (default the drop-in
-# model drop-in-residual; e.g. int-lstm, drop-in-lstm or a checkpoint folder). PLATOON_SERVER=HOST:PORT: the learned runs use that server
+# model drop-in-bounded; e.g. int-lstm, drop-in-lstm or a checkpoint folder). PLATOON_SERVER=HOST:PORT: the learned runs use that server
 # instead of a local `--spawn-server`, with or without the options above (its token, if any:
 # $PLATOON_TOKEN, read by the bridge).
 #
@@ -162,7 +162,7 @@ X
 config "$d" r.rou.xml 0.3 600
 fi
 
-learned=(--spawn-server "${PLATOON_SWEEP_MODEL:-drop-in-residual}")   # the model of the learned runs
+learned=(--spawn-server "${PLATOON_SWEEP_MODEL:-drop-in-bounded}")   # the model of the learned runs
 if [ -n "${PLATOON_SERVER:-}" ]; then
     learned=(--server "$PLATOON_SERVER")    # the bridge reads $PLATOON_TOKEN itself
 fi

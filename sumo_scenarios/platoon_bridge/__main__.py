@@ -16,10 +16,10 @@ from .errors import BridgeError, UsageError
 
 # The shipped models the commands serve when ``--spawn-server`` names none: the paper's
 # Int-LSTM (I-80) for the replays and the regression gate, the drop-in model (every source, a
-# residual on IDM: README, "The drop-in model") for scenarios, the suite, compare, probe and the
-# bench.
+# bounded residual on each vehicle's own IDM: README, "The drop-in model") for scenarios, the
+# suite, compare, probe and the bench.
 PAPER_MODEL = "int-lstm"
-DROP_IN_MODEL = "drop-in-residual"
+DROP_IN_MODEL = "drop-in-bounded"
 
 
 def _server_args(p: argparse.ArgumentParser, default_model: str) -> None:
@@ -28,7 +28,7 @@ def _server_args(p: argparse.ArgumentParser, default_model: str) -> None:
                    help="address of a running `platoon serve` (default %(default)s)")
     g.add_argument("--spawn-server", metavar="MODEL", nargs="?", const=default_model,
                    help="start a local `platoon serve --model MODEL` on a free loopback port "
-                        "for this run (drop-in-residual, drop-in-bounded, int-lstm, drop-in-lstm, idm, sumo-idm "
+                        "for this run (drop-in-bounded, drop-in-residual, int-lstm, drop-in-lstm, idm, sumo-idm "
                         "or a checkpoint folder; with no MODEL: %(const)s); the binary is "
                         "$PLATOON_BIN, else $CARGO_TARGET_DIR or /var/tmp/platoon-target "
                         "{release,debug}/platoon")

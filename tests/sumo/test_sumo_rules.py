@@ -14,6 +14,7 @@ from pathlib import Path
 
 from support import binary, run_bridge, tmpdir
 
+from platoon_bridge.__main__ import DROP_IN_MODEL
 from platoon_bridge.server import LocalServer
 
 TOOLS = Path(os.environ.get("SUMO_HOME", "/usr/share/sumo")) / "tools"   # randomTrips.py
@@ -81,9 +82,9 @@ def small_signalised_grid(name: str) -> Path:
 
 
 def with_drop_in_server(*args: str) -> subprocess.CompletedProcess:
-    """``run_bridge(*args, --server …)`` against a `platoon serve --model drop-in-residual`
+    """``run_bridge(*args, --server …)`` against a `platoon serve` of the default drop-in model
     started for it and stopped after."""
-    srv = LocalServer(model="drop-in-residual", binary=binary()).start()
+    srv = LocalServer(model=DROP_IN_MODEL, binary=binary()).start()
     try:
         return run_bridge(*args, "--server", srv.address)
     finally:
@@ -138,7 +139,7 @@ class Compare(unittest.TestCase):
         print(f"\ncompare:\n{p.stdout.strip()}", file=sys.stderr)
         self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
         r = json.loads((out / "compare.json").read_text())
-        self.assertEqual(r["model"], "drop-in-residual")
+        self.assertEqual(r["model"], DROP_IN_MODEL)
         self.assertEqual(r["seeds"], [1, 2])
         self.assertEqual(r["driven_vtypes"], ["DEFAULT_VEHTYPE"], "none marked: every vType")
         for s in r["model_summaries"]:
@@ -290,10 +291,10 @@ class Shares(unittest.TestCase):
     def test_a_standing_queue_is_blamed_on_its_spacing(self):
         # The server presents every leader as a car of the model's reference length (4.7 m) at
         # its true bumper gap, and weighs the model by that spacing. A queue of SUMO-default
-        # cars (5 m long) standing minGap (2.5 m) apart is at 7.2 m of it: below drop-in-
-        # residual's domain, so blended, by spacing (its blame was once computed from the
+        # cars (5 m long) standing minGap (2.5 m) apart is at 7.2 m of it: below the drop-in
+        # model's domain, so blended, by spacing (its blame was once computed from the
         # leader's true length, 7.5 m: inside, and every such step was put on the speed).
-        card = json.loads((Path(__file__).resolve().parents[2] / "models" / "drop-in-residual"
+        card = json.loads((Path(__file__).resolve().parents[2] / "models" / DROP_IN_MODEL
                            / "model.json").read_text())
         low = card["domain"]["spacing_m"]["low"]
         self.assertGreater(low, 2.5 + 4.7, "the premise: the queue is below the domain")

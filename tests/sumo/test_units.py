@@ -8,6 +8,7 @@ import unittest
 from support import binary, data_dir, run_bridge, tmpdir
 
 from platoon_bridge import regress, stubs
+from platoon_bridge.__main__ import DROP_IN_MODEL
 from platoon_bridge.client import IdMap
 
 
@@ -229,8 +230,8 @@ class Probe(unittest.TestCase):
         self.assertGreaterEqual(compared, 4, "too few grid points inside every bound")
 
     def test_probe_of_the_drop_in_model(self):
-        r = self.run_probe("drop-in-residual")
-        self.assertEqual(r["model"], "drop-in-residual")
+        r = self.run_probe(DROP_IN_MODEL)
+        self.assertEqual(r["model"], DROP_IN_MODEL)
         self.assertEqual(sorted({(x["speed_mps"], x["spacing_m"]) for x in r["rows"]}),
                          sorted((v, s) for v in (5.0, 15.0, 25.0) for s in (20.0, 40.0, 60.0, 90.0)))
         for row in r["rows"]:
