@@ -760,6 +760,56 @@ async fn undecodable_request_is_invalid_argument() {
     );
 }
 
+/// `GetModel` says how a shipped residual model is served, as its model.json records it: the
+/// default drop-in model on each vehicle's own IDM, bounded; the former default on its trained
+/// base, unbounded.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn get_model_says_how_a_residual_is_served() {
+    for (name, base, bound) in [
+        ("drop-in-bounded", "vehicle", 4.0),
+        ("drop-in-residual", "trained", 0.0),
+    ] {
+        let dir = shipped_dir().with_file_name(name);
+        let meta: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("model.json")).unwrap())
+                .unwrap();
+        assert_eq!(
+            meta["drop_in_base"].as_str().unwrap_or("trained"),
+            base,
+            "{name}'s card"
+        );
+        assert_eq!(
+            meta["residual_bound"].as_f64().unwrap_or(0.0),
+            bound,
+            "{name}'s card"
+        );
+        let model = platoon_model::checkpoint::load_model(&dir).expect("the shipped model loads");
+        let (s, mut c) = start(test_config(), ServedModel::lstm(model)).await;
+        let info = c
+            .get_model(pb::GetModelRequest {})
+            .await
+            .unwrap()
+            .into_inner();
+        assert_eq!(
+            info.residual,
+            Some(pb::Residual {
+                base: base.into(),
+                bound_mps2: bound
+            }),
+            "{name}"
+        );
+        s.shutdown().await.unwrap();
+    }
+    let (s, mut c) = start(test_config(), ServedModel::idm()).await;
+    let info = c
+        .get_model(pb::GetModelRequest {})
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(info.residual, None, "IDM is not a residual");
+    s.shutdown().await.unwrap();
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn health_reflection_metrics_and_get_model_answer() {
     let (s, mut c) = start(test_config(), ServedModel::lstm(shipped_model())).await;
@@ -834,6 +884,10 @@ async fn health_reflection_metrics_and_get_model_answer() {
     assert_eq!(
         domain.inputs[2].high,
         meta["domain"]["spacing_m"]["high"].as_f64().unwrap()
+    );
+    assert_eq!(
+        info.residual, None,
+        "the paper's Int-LSTM is not a residual"
     );
 
     let id = open(&mut c, 0.5).await;

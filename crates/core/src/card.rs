@@ -89,6 +89,16 @@ pub const SUMO_IDM_HASH: &str = "builtin:sumo-idm-1.15";
 /// The content hash of the built-in IDM with the paper's Table III parameters.
 pub const PAPER_IDM_HASH: &str = "builtin:idm-paper-table-iii";
 
+/// How a model that predicts a residual on IDM is served in a drop-in session.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ResidualCard {
+    /// Whether the residual is added to each vehicle's own IDM (its vType's accel, decel,
+    /// minGap and tau from the request) instead of the IDM it was trained on.
+    pub on_vehicle_idm: bool,
+    /// The bound of the residual, m/s² (it enters as B·tanh(r/B)); `None` when unbounded.
+    pub bound_mps2: Option<f64>,
+}
+
 /// A model's description.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelCard {
@@ -109,4 +119,6 @@ pub struct ModelCard {
     /// Its record: an LSTM checkpoint's training record; for IDM `{"parameters": …,
     /// "training": how they were fitted or null}`; for an ensemble its members' cards.
     pub record: serde_json::Value,
+    /// `Some` for a model that predicts a residual on IDM: how a drop-in session serves it.
+    pub residual: Option<ResidualCard>,
 }

@@ -103,6 +103,11 @@ impl CarFollowingModel for Ensemble {
                     }))
                     .collect::<Vec<_>>(),
             }),
+            // Served as a residual only where every member is one, served alike.
+            residual: cards
+                .first()
+                .and_then(|c| c.residual)
+                .filter(|r| cards.iter().all(|c| c.residual == Some(*r))),
         }
     }
 

@@ -142,6 +142,7 @@ impl CarFollowingModel for Idm {
                 },
                 "training": self.training,
             }),
+            residual: None,
         }
     }
     fn dt(&self) -> Option<Seconds> {

@@ -58,7 +58,7 @@ pub mod score;
 pub mod sumo_idm;
 pub mod units;
 
-pub use card::{InputDefinition, ModelCard, ModelKind};
+pub use card::{InputDefinition, ModelCard, ModelKind, ResidualCard};
 pub use drive::{
     Change, DEFAULT_LEADER_LENGTH, Decision, FREE_ROAD_SPACING, Frame, OperatingDomain, PassPoint,
     Situation, VehicleLimits, same_dt,

@@ -63,6 +63,7 @@ pub trait CarFollowingModel: Send + Sync {
             state_floats: self.state_len(),
             domain: None,
             record: serde_json::Value::Null,
+            residual: None,
         }
     }
 

@@ -53,6 +53,7 @@ impl CarFollowingModel for SumoIdm {
                                tau) and allowed speed; delta 4; SUMO's stepping 0.25 s",
                 "training": null,
             }),
+            residual: None,
         }
     }
     fn step(

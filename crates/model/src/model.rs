@@ -505,6 +505,10 @@ impl CarFollowingModel for LstmModel {
             state_floats: self.state_len,
             domain: self.domain.clone(),
             record: self.training.clone(),
+            residual: self.base.map(|_| platoon_core::ResidualCard {
+                on_vehicle_idm: self.vehicle_base(),
+                bound_mps2: self.residual_bound,
+            }),
         }
     }
 

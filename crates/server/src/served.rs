@@ -70,6 +70,15 @@ impl ServedModel {
             default_leader_length_m: DEFAULT_LEADER_LENGTH.get(),
             free_road_spacing_m: FREE_ROAD_SPACING.get(),
             domain: card.domain.as_ref().map(domain_info),
+            residual: card.residual.map(|r| pb::Residual {
+                base: if r.on_vehicle_idm {
+                    "vehicle"
+                } else {
+                    "trained"
+                }
+                .into(),
+                bound_mps2: r.bound_mps2.unwrap_or(0.0),
+            }),
         };
         Self {
             sumo_idm: card.kind == platoon_core::ModelKind::SumoIdm,
