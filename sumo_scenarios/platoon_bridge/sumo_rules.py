@@ -230,6 +230,7 @@ class _LaneInfo:
         self.len: dict[str, float] = {}
         self.minor: dict[str, bool] = {}
         self.merge: dict[str, bool] = {}
+        self.internal: dict[str, tuple[str, str]] | None = None   # see on_path
 
     def length(self, lane: str) -> float:
         n = self.len.get(lane)
@@ -253,6 +254,42 @@ class _LaneInfo:
                     m = any(ends[j] for j in (i - 1, i, i + 1) if 0 <= j < n)
             self.merge[lane] = m
         return m
+
+    def on_path(self, V, vid: str, lane: str, leader_lane: str) -> bool:
+        """Whether ``leader_lane`` (not ``lane``, the vehicle's own) lies on the vehicle's way:
+        an edge of its remaining route, or a junction's internal lane that leads from its own
+        lane (or a later edge of its route) to a later edge of its route. ``getLeader`` also
+        answers a junction's foes — a vehicle turning into the same edge from another approach,
+        one crossing, one leaving the same lane in another direction — with a geometric gap
+        (measured: a foe turning in 160 m ahead answered at gap 0 m); SUMO's own model weighs
+        those with its junction model (``MSVehicle::adaptToLinkLeaders``), not as a leader."""
+        route = V.getRoute(vid)
+        ahead = route[V.getRouteIndex(vid):]
+        if leader_lane[:1] != ":":
+            return leader_lane.rpartition("_")[0] in ahead
+        if self.internal is None:
+            self.internal = self._internal_paths()
+        src, dst = self.internal.get(leader_lane, (None, None))
+        return (src is not None and dst in ahead
+                and (src == lane or src.rpartition("_")[0] in ahead[1:]))
+
+    def _internal_paths(self) -> dict[str, tuple[str, str]]:
+        """Internal lane → (the normal lane its link leaves, the edge it leads to), for every
+        link of the network (an internal lane may come in several segments)."""
+        out = {}
+        for lane in self.L.getIDList():
+            if lane[:1] == ":":
+                continue
+            for link in self.L.getLinks(lane):
+                cur, seen = link[4], []
+                while cur and cur[0] == ":" and cur not in seen:
+                    seen.append(cur)
+                    nxt = self.L.getLinks(cur)
+                    cur = nxt[0][0] if nxt else ""
+                dst = link[0].rpartition("_")[0]
+                for c in seen:
+                    out.setdefault(c, (lane, dst))
+        return out
 
     def yields(self, lane: str) -> bool:
         m = self.minor.get(lane)
@@ -700,6 +737,10 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     who.append("free_road")
                 elif internal or to_end < reach:
                     who.append("approach")   # a junction
+                elif (lead_lane := (sub.get(lead[0], {}).get(K_LANE)
+                                    or V.getLaneID(lead[0]))) != lane and not lanes.on_path(
+                                        V, vid, lane, lead_lane):
+                    who.append("approach")   # a junction's foe ahead: SUMO's junction model
                 else:
                     who.append("")
                 rows.append((idmap.get(vid), v, lv, sp, ll, has, max(allowed, 1e-3), accel,

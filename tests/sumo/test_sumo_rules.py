@@ -126,6 +126,16 @@ class NullTest(unittest.TestCase):
                             "--seed", "5", "--default.lanenumber", "1", "--default.speed", "16.67",
                             "--default-junction-type", "priority"), "priority")
 
+    def test_null_on_the_shipped_crossing(self):
+        # An unsignalised priority crossing whose turning and crossing cars getLeader answers
+        # as leaders of the cars on the other approaches (a car turning in 160 m ahead of a
+        # minor-road car, at gap 0 m): followed as leaders they had minor-road cars brake and
+        # wait 7.9 s instead of SUMO's 9.8. SUMO's junction model weighs them
+        # (``_LaneInfo.on_path``).
+        r = self.null(Path("crossing"), "crossing")
+        s = r["bridge_summary"]
+        self.assertGreater(s["learned_vehicle_steps"], s["observed_vehicle_steps"] / 2)
+
 
 class Compare(unittest.TestCase):
     """``compare``: the drop-in model against the ``sumo`` program alone, on SUMO's own outputs,
