@@ -16,7 +16,8 @@ the vehicle through every step). Who drives the step:
 - **SUMO's own vType model** (``setSpeed(id, -1)``): on a free road (no leader within
   ``LOOKAHEAD`` m: the free-road law of every SUMO model); approaching a junction, within the
   distance SUMO plans the approach over (``_planning_distance``: ``MSVehicle::planMoveInternal``
-  plans it from the TraCI speed otherwise, and the foes yield differently); near a ``<stop>`` or
+  plans it from the TraCI speed otherwise, and the foes yield differently); behind a junction's
+  foe that ``getLeader`` answers as its leader (``_LaneInfo.on_path``); near a ``<stop>`` or
   stopped (a command would replace SUMO's stop speed); on the lanes of a merge
   (``_LaneInfo.merge_zone``: its lane changer slows and speeds vehicles there, which a command
   replaces); and, for at least ``YIELD_HOLD_S``, wherever SUMO's own speed
