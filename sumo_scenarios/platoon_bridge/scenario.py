@@ -217,6 +217,9 @@ class ScenarioResult:
     # Vehicle-steps above the allowed speed that ended a step the model commanded (the others
     # ended a step SUMO's own model drove).
     commanded_speed_violations: int = 0
+    # Brakings beyond the vType's decel that ended a step the model commanded (the others ended
+    # a step SUMO's own model drove: its junction approaches, stops, merges, free roads).
+    commanded_brakings: int = 0
     design: str = "sumo"   # kept in summary.json: the suite's shards must agree on it
     sumo_calls: int = 0   # Python calls into SUMO (counted runs only: bench)
     # vType → vClass of the vTypes ``*`` left to SUMO (no road vehicles: rail, water, foot).
@@ -346,6 +349,7 @@ def summary(res: ScenarioResult) -> dict:
         "min_bumper_gap_m": res.min_gap if res.min_gap != math.inf else None,
         "max_decel_mps2": res.max_decel,
         "emergency_brakings": res.emergency_brakings,
+        "emergency_brakings_commanded": res.commanded_brakings,
         "overlaps_sent_as_zero": res.overlaps,
         "safety": res.safety,
         "design": res.design,
@@ -502,7 +506,9 @@ def print_summary(s: dict) -> None:
     print(f"  collisions {s['collisions']}, teleports {s['teleports']}, speed-limit violations "
           f"{s['speed_limit_violations']}, red-light violations {s['red_light_violations']}, "
           f"min bumper gap {'-' if gap is None else f'{gap:.2f}'} m, max decel "
-          f"{s['max_decel_mps2']:.2f} m/s², emergency brakings {s['emergency_brakings']}")
+          f"{s['max_decel_mps2']:.2f} m/s², emergency brakings {s['emergency_brakings']}"
+          + (f" ({s['emergency_brakings_commanded']} ending a commanded step)"
+             if s["driven_vehicles"] else ""))
     if s["driven_vehicles"]:
         print(f"  {shares_line(s)}")
     if not s["complete"]:

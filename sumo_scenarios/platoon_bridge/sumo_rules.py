@@ -671,9 +671,12 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                 allowed = r[K_ALLOWED]
                 lead = r[K_LEADER]
                 lane, pos = r[K_LANE], r[K_LANEPOS]
+                brakings = res.emergency_brakings
                 if measure_step(res, vid, v, last_speed.get(vid), allowed, decel, lane, now, dt,
                                 vid in teleported, log) and vid in last_commanded:
                     res.commanded_speed_violations += 1
+                if res.emergency_brakings > brakings and vid in last_commanded:
+                    res.commanded_brakings += 1
                 last_speed[vid] = v
                 prev_lane = last_lane.get(vid)
                 if prev_lane is not None and prev_lane != lane:
