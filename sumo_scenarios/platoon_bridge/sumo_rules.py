@@ -17,7 +17,9 @@ the vehicle through every step). Who drives the step:
   ``LOOKAHEAD`` m: the free-road law of every SUMO model); approaching a junction, within the
   distance SUMO plans the approach over (``_planning_distance``: ``MSVehicle::planMoveInternal``
   plans it from the TraCI speed otherwise, and the foes yield differently); behind a junction's
-  foe that ``getLeader`` answers as its leader (``_LaneInfo.on_path``); near a ``<stop>`` or
+  foe that ``getLeader`` answers as its leader (``_LaneInfo.on_path``); while a vehicle ahead on
+  the lane beside it blinks to change into its lane (the nearest follower there, whom SUMO's lane
+  changer asks to make room, ``getNeighbors``); near a ``<stop>`` or
   stopped (a command would replace SUMO's stop speed); on the lanes of a merge
   (``_LaneInfo.merge_zone``: its lane changer slows and speeds vehicles there, which a command
   replaces); and, for at least ``YIELD_HOLD_S``, wherever SUMO's own speed
@@ -231,6 +233,7 @@ class _LaneInfo:
         self.len: dict[str, float] = {}
         self.minor: dict[str, bool] = {}
         self.merge: dict[str, bool] = {}
+        self.multi: dict[str, bool] = {}
         self.internal: dict[str, tuple[str, str]] | None = None   # see on_path
 
     def length(self, lane: str) -> float:
@@ -238,6 +241,14 @@ class _LaneInfo:
         if n is None:
             n = self.len[lane] = self.L.getLength(lane)
         return n
+
+    def beside(self, lane: str) -> bool:
+        """Whether another lane runs beside ``lane`` (a normal lane of an edge of two or more)."""
+        m = self.multi.get(lane)
+        if m is None:
+            edge = lane.rpartition("_")[0]
+            m = self.multi[lane] = bool(edge) and edge[0] != ":" and self.E.getLaneNumber(edge) > 1
+        return m
 
     def merge_zone(self, lane: str) -> bool:
         """Whether ``lane`` ends where a lane beside it goes on (a lane drop, an acceleration
@@ -369,11 +380,12 @@ class _Getters:
     vehicle's speed (and road or position, for flows and the time-space diagram), and for the
     vehicles of ``observed`` what the model and the measures need."""
 
-    def __init__(self, V, tc, position: bool, distance: bool, road: bool, own: bool):
+    def __init__(self, V, tc, position: bool, distance: bool, road: bool, own: bool, lanes):
         self.V, self.tc = V, tc
         self.observed: set[str] = set()
         self.position, self.distance, self.road = position, distance, road
-        self.own = own   # SUMO's own speed: only where a server commands
+        self.own = own   # SUMO's own speed and the blinkers: only where a server commands
+        self.lanes = lanes
 
     def read(self) -> dict:
         V, tc = self.V, self.tc
@@ -383,6 +395,7 @@ class _Getters:
         speed, leader, allowed = V.getSpeed, V.getLeader, V.getAllowedSpeed
         lane, lane_pos, own = V.getLaneID, V.getLanePosition, V.getSpeedWithoutTraCI
         observed, with_own = self.observed, self.own
+        K_SIGNALS, signals, beside = tc.VAR_SIGNALS, V.getSignals, self.lanes.beside
         road, get_road = self.road, V.getRoadID   # (an observed vehicle's is its lane's)
         extra = [(k, f) for k, f, on in ((K_POSITION, V.getPosition, self.position),
                                          (K_DISTANCE, V.getDistance, self.distance)) if on]
@@ -393,6 +406,8 @@ class _Getters:
                      K_ALLOWED: allowed(vid), K_LANE: lane(vid), K_LANEPOS: lane_pos(vid)}
                 if with_own:
                     r[K_OWN] = own(vid)
+                    if beside(r[K_LANE]):
+                        r[K_SIGNALS] = signals(vid)
             else:
                 r = {K_SPEED: speed(vid)}
                 if road:
@@ -410,6 +425,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     K_SPEED, K_LEADER, K_ALLOWED, K_LANE, K_LANEPOS, K_OWN, K_ROAD, K_POSITION, K_DISTANCE = (
         tc.VAR_SPEED, tc.VAR_LEADER, tc.VAR_ALLOWED_SPEED, tc.VAR_LANE_ID, tc.VAR_LANEPOSITION,
         tc.VAR_SPEED_WITHOUT_TRACI, tc.VAR_ROAD_ID, tc.VAR_POSITION, tc.VAR_DISTANCE)
+    K_SIGNALS = tc.VAR_SIGNALS
     V, S, T, L = sumo.t.vehicle, sumo.t.simulation, sumo.t.vehicletype, sumo.t.lane
     E, TL = sumo.t.edge, sumo.t.trafficlight
     with sumo.guard("network"):
@@ -420,6 +436,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     # read of its road; take the cheaper one for this network. Where every vType is observed
     # (``*``: compare, null) each vehicle's lane is read anyway, and its edge is the lane's.
     per_edge = len(edges) <= 200 and vtypes != ["*"]
+    lanes = _LaneInfo(L, E)
     ring = loop is not None
     extra = ((K_DISTANCE,) if ring else (K_POSITION,)) if record else ()
     if sumo.use_traci:
@@ -428,7 +445,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             if observed:
                 V.subscribe(vid, (K_LEADER, K_SPEED, K_ALLOWED,
                                   K_LANE, K_LANEPOS,
-                                  K_OWN) + extra,
+                                  K_OWN, K_SIGNALS) + extra,
                             parameters={K_LEADER: ("d", LOOKAHEAD)})
             else:
                 V.subscribe(vid, (K_SPEED,) + (() if per_edge else (K_ROAD,)) + extra)
@@ -438,7 +455,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         # Python dicts (bench, 1000 cars: SUMO's step 21 ms with a subscription per vehicle
         # against SUMO alone's 5.7, reading 27 ms). The loop reads the same dict either way.
         getters = _Getters(V, tc, record and not ring, record and ring, not per_edge,
-                           session is not None)
+                           session is not None, lanes)
 
         def subscribe(vid, observed, extra):
             if observed:
@@ -497,7 +514,6 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     last_commanded: dict[str, float] = {}
     yield_until: dict[str, float] = {}   # SUMO drives a yielding vehicle at least until then
     with_stops: set[str] = set()       # driven vehicles with a <stop> still ahead
-    lanes = _LaneInfo(L, E)
     # lane → (length, internal, ends at a yielding or signalised link, merge zone): what the
     # loop asks of each lane, in one lookup.
     lane_facts: dict[str, tuple[float, bool, bool, bool]] = {}
@@ -657,6 +673,18 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             res.commanded_steps += len(commanded)
             last_commanded, commanded = commanded, {}
             drive = bool(ctrl) and driver.driving
+            # The vehicles SUMO's lane changer asks to make room: a vehicle that wants to change
+            # lanes blinks (SUMO sets the blinker from its lane-change wish) and asks its follower
+            # on the target lane to let it in (MSLCM_LC2013::informFollower) during one step's
+            # lane changing, for the next step's speed (patchSpeed, before the TraCI speed). A
+            # command made now would replace that request, and the bridge would see it in
+            # getSpeedWithoutTraCI only a step late. SUMO drives the nearest follower there.
+            cooperating: set[str] = set()
+            if drive:
+                for vid in watched:
+                    sig = sub.get(vid, {}).get(K_SIGNALS)
+                    if sig and sig & 3:   # bit 0: the right blinker, bit 1: the left
+                        cooperating.update(f for f, _ in V.getNeighbors(vid, sig & 1))
             rows: list[tuple] = []   # one per driven vehicle, the request's columns
             names: list[str] = []
             who: list[str] = []      # per row: what drives it if the model does not
@@ -739,6 +767,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     who.append("approach")   # a stop: SUMO drives it in and out
                 elif not has:
                     who.append("free_road")
+                elif vid in cooperating:
+                    who.append("approach")   # making room for a lane change: SUMO's lane changer
                 elif internal or to_end < reach:
                     who.append("approach")   # a junction
                 elif (lead_lane := (sub.get(lead[0], {}).get(K_LANE)

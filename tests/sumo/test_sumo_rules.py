@@ -136,6 +136,13 @@ class NullTest(unittest.TestCase):
         s = r["bridge_summary"]
         self.assertGreater(s["learned_vehicle_steps"], s["observed_vehicle_steps"] / 2)
 
+    def test_null_on_the_shipped_offramp(self):
+        # Cars cutting across a three-lane freeway to an exit: SUMO's lane changer asks the
+        # follower on the target lane to make room one step ahead of the speed it sets, which a
+        # command replaced (time loss 13.30 s against SUMO alone's 11.69-12.79 s). SUMO now
+        # drives the nearest follower of a blinking vehicle.
+        self.null(Path("offramp"), "offramp")
+
 
 class Compare(unittest.TestCase):
     """``compare``: the drop-in model against the ``sumo`` program alone, on SUMO's own outputs,
