@@ -43,7 +43,8 @@ FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "telepo
 # Who drove a driven vehicle-step (summary's share accounting): the learned model at full
 # weight, blended with the fallback, the fallback alone behind a leader (outside the model's
 # domain), a free road (no leader within the model's interaction range), and SUMO's own model
-# approaching a junction or a stop, behind a junction's foe, or in a merge.
+# approaching a junction or a stop, behind a junction's foe, making room for a lane change, or
+# in a merge.
 SHARES = ("learned", "blended", "out_of_domain", "free_road", "approach")
 # How much SUMO changed a commanded speed, m/s (|resulting − commanded|), the bins' upper bounds:
 # under 0.01 m/s is rounding and SUMO's own integration, 0.01–0.1 a nudge, 0.1–1 a bound that
