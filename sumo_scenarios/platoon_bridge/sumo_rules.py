@@ -19,7 +19,7 @@ the vehicle through every step). Who drives the step:
   plans it from the TraCI speed otherwise, and the foes yield differently); behind a junction's
   foe that ``getLeader`` answers as its leader (``_LaneInfo.on_path``); while a vehicle ahead on
   the lane beside it blinks to change into its lane (the nearest follower there, whom SUMO's lane
-  changer asks to make room, ``getNeighbors``); near a ``<stop>`` or
+  changer asks to make room); near a ``<stop>`` or
   stopped (a command would replace SUMO's stop speed); on the lanes of a merge
   (``_LaneInfo.merge_zone``: its lane changer slows and speeds vehicles there, which a command
   replaces); and, for at least ``YIELD_HOLD_S``, wherever SUMO's own speed
@@ -43,6 +43,7 @@ share accounting of ``summary``).
 
 from __future__ import annotations
 
+import bisect
 import math
 import sys
 import tempfile
@@ -678,13 +679,33 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             # on the target lane to let it in (MSLCM_LC2013::informFollower) during one step's
             # lane changing, for the next step's speed (patchSpeed, before the TraCI speed). A
             # command made now would replace that request, and the bridge would see it in
-            # getSpeedWithoutTraCI only a step late. SUMO drives the nearest follower there.
+            # getSpeedWithoutTraCI only a step late. SUMO drives the nearest follower there,
+            # found among the vehicles read this step (SUMO's getNeighbors, once per blinking
+            # vehicle, cost a learned run on the Bologna city network a third more: every
+            # vehicle about to turn blinks too).
             cooperating: set[str] = set()
             if drive:
+                targets: dict[str, list[float]] = {}   # lane → where blinking vehicles are
                 for vid in watched:
-                    sig = sub.get(vid, {}).get(K_SIGNALS)
+                    r = sub.get(vid)
+                    sig = r.get(K_SIGNALS) if r is not None else None
                     if sig and sig & 3:   # bit 0: the right blinker, bit 1: the left
-                        cooperating.update(f for f, _ in V.getNeighbors(vid, sig & 1))
+                        edge, _, idx = r[K_LANE].rpartition("_")
+                        to = int(idx) - 1 if sig & 1 else int(idx) + 1
+                        if to >= 0:
+                            targets.setdefault(f"{edge}_{to}", []).append(r[K_LANEPOS])
+                if targets:
+                    on: dict[str, list[tuple[float, str]]] = {}
+                    for vid in watched:
+                        r = sub.get(vid)
+                        if r is not None and r[K_LANE] in targets:
+                            on.setdefault(r[K_LANE], []).append((r[K_LANEPOS], vid))
+                    for lane_id, where in targets.items():
+                        behind = sorted(on.get(lane_id, ()))
+                        for x in where:
+                            k = bisect.bisect_right(behind, (x, "\uffff")) - 1
+                            if k >= 0:
+                                cooperating.add(behind[k][1])
             rows: list[tuple] = []   # one per driven vehicle, the request's columns
             names: list[str] = []
             who: list[str] = []      # per row: what drives it if the model does not
