@@ -170,9 +170,8 @@ def merge(a, names: list[str]) -> int:
           "fallback alone behind a leader outside the model's domain, a free road (no leader within "
           "the model's interaction range) and SUMO's own model approaching a junction or a "
           "stop, behind a junction's foe, making room for a lane change or in a merge; SUMO "
-          "changed: commanded speeds SUMO "
-          "lowered or bounded "
-          "(its safe speed, limits ahead, lane-change cooperation), at all and by 0.1 m/s or "
+          "changed: commanded speeds SUMO lowered or bounded (its safe speed, limits ahead, "
+          "lane-change cooperation), at all and by 0.1 m/s or "
           "more (most smaller changes are standing cars' creep that SUMO holds at 0); domain left by: of the blended and "
           "outside-the-domain steps, the % whose speed, Δv or spacing was furthest outside the "
           "model's domain.\n\n" + head + "\n" +

@@ -441,12 +441,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     ring = loop is not None
     extra = ((K_DISTANCE,) if ring else (K_POSITION,)) if record else ()
     if sumo.use_traci:
+        blinkers = (K_SIGNALS,) if session is not None else ()   # read for ``cooperating``
         # TraCI's subscribe takes the leader's distance as a parameter of VAR_LEADER.
         def subscribe(vid, observed, extra):
             if observed:
                 V.subscribe(vid, (K_LEADER, K_SPEED, K_ALLOWED,
                                   K_LANE, K_LANEPOS,
-                                  K_OWN, K_SIGNALS) + extra,
+                                  K_OWN) + blinkers + extra,
                             parameters={K_LEADER: ("d", LOOKAHEAD)})
             else:
                 V.subscribe(vid, (K_SPEED,) + (() if per_edge else (K_ROAD,)) + extra)
