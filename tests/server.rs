@@ -798,6 +798,23 @@ async fn get_model_says_how_a_residual_is_served() {
             }),
             "{name}"
         );
+        // The spacing range at each speed, as the card records it (both drop-in models were
+        // trained on the same split, so their bands are the same).
+        let bands = meta["domain"]["spacing_by_speed"]
+            .as_array()
+            .expect("the drop-in card records its spacing by speed");
+        let served = &info.domain.as_ref().expect("a domain").spacing_by_speed;
+        assert!(bands.len() >= 10, "{name}: {} bands", bands.len());
+        assert_eq!(served.len(), bands.len(), "{name}");
+        for (b, m) in served.iter().zip(bands) {
+            assert_eq!(b.speed, m["speed_mps"].as_f64().unwrap());
+            assert_eq!(b.speed_low, m["speed_low_mps"].as_f64().unwrap());
+            assert_eq!(b.speed_high, m["speed_high_mps"].as_f64().unwrap());
+            let r = b.spacing.as_ref().expect("a spacing range");
+            assert_eq!(r.high, m["spacing_m"]["high"].as_f64().unwrap());
+            assert_eq!(r.margin, m["spacing_m"]["margin"].as_f64().unwrap());
+            assert_eq!(b.samples, m["samples"].as_u64().unwrap());
+        }
         s.shutdown().await.unwrap();
     }
     let (s, mut c) = start(test_config(), ServedModel::idm()).await;

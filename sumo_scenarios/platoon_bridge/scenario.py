@@ -17,6 +17,7 @@ flow per edge, the mean speed, and who drove each driven vehicle-step (``summary
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import sys
@@ -67,19 +68,48 @@ DOMAIN_INPUTS = ("speed", "delta_v", "spacing")
 
 def domain_ranges(card) -> dict | None:
     """``{input: (low, high, margin)}`` of a model card's operating domain (``GetModel``), or
-    ``None`` when the model records none."""
+    ``None`` when the model records none; with the spacing's speed bands, where recorded, under
+    ``"spacing_by_speed"``: ``[(band speed m/s, (low, high, margin)), …]``, ascending."""
     if card is None or not card.HasField("domain"):
         return None
-    return {r.name: (r.low, r.high, r.margin) for r in card.domain.inputs}
+    out = {r.name: (r.low, r.high, r.margin) for r in card.domain.inputs}
+    bands = [(b.speed, (b.spacing.low, b.spacing.high, b.spacing.margin))
+             for b in card.domain.spacing_by_speed]
+    if bands:
+        out["spacing_by_speed"] = bands
+    return out
+
+
+def interaction_range(ranges: dict) -> float:
+    """The model's interaction range (m): the farthest spacing at which its domain gives it any
+    weight, at any speed (the server's ``OperatingDomain::interaction_range_m``)."""
+    reach = [ranges["spacing"]] + [r for _, r in ranges.get("spacing_by_speed", ())]
+    return max(high + margin for _, high, margin in reach)
+
+
+def spacing_range_at(ranges: dict, v: float) -> tuple[float, float, float]:
+    """The spacing range that holds at speed ``v``: the band's, interpolated between band centres
+    (the server's ``OperatingDomain::spacing_at``); the marginal range without bands."""
+    bands = ranges.get("spacing_by_speed")
+    if not bands:
+        return ranges["spacing"]
+    if v <= bands[0][0]:
+        return bands[0][1]
+    if v >= bands[-1][0]:
+        return bands[-1][1]
+    k = bisect.bisect_right([c for c, _ in bands], v)
+    (ca, a), (cb, b) = bands[k - 1], bands[k]
+    t = (v - ca) / (cb - ca)
+    return tuple(x + t * (y - x) for x, y in zip(a, b))
 
 
 def limiting_input(ranges: dict, v: float, lv: float, s: float) -> str:
     """The input that left the domain most: the one with the lowest weight (1 inside its range,
-    falling linearly to 0 at ``margin`` beyond it: the server's ``InputRange::weight``); ties go
-    to the first of speed, Δv, spacing."""
+    falling linearly to 0 at ``margin`` beyond it: the server's ``InputRange::weight``, the
+    spacing's range that at the speed ``v``); ties go to the first of speed, Δv, spacing."""
     best, best_w = DOMAIN_INPUTS[0], 2.0
     for name, x in zip(DOMAIN_INPUTS, (v, lv - v, s)):
-        low, high, margin = ranges[name]
+        low, high, margin = ranges[name] if name != "spacing" else spacing_range_at(ranges, v)
         out = low - x if x < low else x - high if x > high else 0.0
         w = 1.0 if out <= 0.0 else (max(0.0, 1.0 - out / margin) if margin > 0.0 else 0.0)
         if w < best_w:

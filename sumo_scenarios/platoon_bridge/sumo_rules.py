@@ -56,7 +56,8 @@ from .controller import ServerDriver
 from .errors import UsageError
 from .scenario import (FREE_GAP, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES, STOP_BELOW,
                        ScenarioResult, _cfg_value, _loop_offsets, _Types, change_size_bin,
-                       domain_ranges, limiting_input, measure_step, run_end, vtype_steppings)
+                       domain_ranges, interaction_range, limiting_input, measure_step, run_end,
+                       vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
 
 # SUMO's vehicle classes that are no road vehicles: ``--vtypes '*'`` leaves their vTypes to SUMO
@@ -530,10 +531,11 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                           "SUMO's own model drives them from now on")
     shares = res.shares
     ranges = domain_ranges(session.model) if session is not None else None
-    # The model's interaction range: beyond it the model has no weight (its domain's spacing
-    # range and margin), so a leader there leaves a free road in the share accounting (issue
-    # 19's definition). A model without a domain interacts with every leader SUMO reports.
-    reach_m = ranges["spacing"][1] + ranges["spacing"][2] if ranges else math.inf
+    # The model's interaction range: beyond it the model has no weight at any speed (its
+    # domain's spacing ranges and margins), so a leader there leaves a free road in the share
+    # accounting (issue 19's definition). A model without a domain interacts with every leader
+    # SUMO reports.
+    reach_m = interaction_range(ranges) if ranges else math.inf
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
     t0 = time.perf_counter()

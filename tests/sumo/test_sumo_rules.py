@@ -305,26 +305,30 @@ class Shares(unittest.TestCase):
         self.assertGreater(t["commanded_vehicle_steps"], 1000)
         self.assertEqual(t["safety_changed_by_cause"]["sumo_lane_change_or_rule"], 0)
 
-    def test_a_standing_queue_is_blamed_on_its_spacing(self):
+    def test_a_standing_queue_is_inside_the_domain_at_standstill(self):
         # The server presents every leader as a car of the model's reference length (4.7 m) at
-        # its true bumper gap, and weighs the model by that spacing. A queue of SUMO-default
-        # cars (5 m long) standing minGap (2.5 m) apart is at 7.2 m of it: below the drop-in
-        # model's domain, so blended, by spacing (its blame was once computed from the
-        # leader's true length, 7.5 m: inside, and every such step was put on the speed).
+        # its true bumper gap. A queue of SUMO-default cars (5 m long) standing minGap (2.5 m)
+        # apart is at 7.2 m of it: below the drop-in model's spacing range over all speeds (the
+        # 1 % quantile, 7.27 m), but inside the range its data records at standstill (the speed
+        # band at 1 m/s), which is what the model's spacing weight is judged by. So the queue is
+        # learned at full weight, not blended by spacing as it was before the bands.
         card = json.loads((Path(__file__).resolve().parents[2] / "models" / DROP_IN_MODEL
                            / "model.json").read_text())
-        low = card["domain"]["spacing_m"]["low"]
-        self.assertGreater(low, 2.5 + 4.7, "the premise: the queue is below the domain")
-        self.assertLess(low, 2.5 + 5.0, "the premise: at the true length it would be inside")
+        domain = card["domain"]
+        self.assertGreater(domain["spacing_m"]["low"], 2.5 + 4.7, "the premise: below the marginal")
+        standing = domain["spacing_by_speed"][0]
+        self.assertEqual(standing["speed_low_mps"], 0.0)
+        self.assertLess(standing["spacing_m"]["low"], 2.5 + 4.7, "the premise: inside the band")
         cfg = one_lane("queue-blame", 2000, "25", QUEUE_BEHIND_A_STOP.format(
             sigma="0", stops='<stop lane="ab_0" endPos="900" duration="200"/>'), 250)
         out = tmpdir("queue-blame-out")
         p = with_drop_in_server("scenario", "--config", cfg, "--out", str(out))
         self.assertEqual(p.returncode, 0, p.stderr[-3000:])
         t = json.loads((out / "summary.json").read_text())
-        blamed = t["blended_by_input"]
-        self.assertGreater(t["blended_vehicle_steps"], 500, "the queue stands 100 s or more")
-        self.assertGreater(blamed["spacing"], 0.9 * t["blended_vehicle_steps"], blamed)
+        print(f"\nqueue behind a stop: {p.stdout.strip()}", file=sys.stderr)
+        self.assertGreater(t["learned_vehicle_steps"], 500, "the queue stands 100 s or more")
+        self.assertLess(t["blended_by_input"].get("spacing", 0), 0.1 * t["learned_vehicle_steps"],
+                        t["blended_by_input"])
 
     def test_every_vtype_means_every_road_vtype(self):
         # `--vtypes '*'` (compare and null on a network nobody marked) drives the road vTypes;
@@ -369,6 +373,23 @@ class LimitingInput(unittest.TestCase):
         self.assertEqual(limiting_input(r, 17.0, 17.0, 50.0), "speed")     # 0.25 vs 0.4
         self.assertEqual(limiting_input(r, 10.0, 5.0, 20.0), "delta_v")    # Δv −5: weight 0
         self.assertEqual(limiting_input(r, 20.0, 14.0, 60.0), "speed")     # all 0: the first
+
+    def test_the_spacing_range_is_the_one_at_the_speed(self):
+        from platoon_bridge.scenario import interaction_range, limiting_input, spacing_range_at
+        r = {"speed": (0.0, 30.0, 5.0), "delta_v": (-3.0, 3.0, 2.0), "spacing": (6.0, 80.0, 20.0),
+             "spacing_by_speed": [(1.0, (2.0, 20.0, 5.0)), (11.0, (10.0, 50.0, 10.0))]}
+        self.assertEqual(spacing_range_at(r, 0.0), (2.0, 20.0, 5.0))
+        self.assertEqual(spacing_range_at(r, 30.0), (10.0, 50.0, 10.0))
+        low, high, margin = spacing_range_at(r, 6.0)   # halfway between the centres
+        self.assertAlmostEqual(low, 6.0)
+        self.assertAlmostEqual(high, 35.0)
+        self.assertAlmostEqual(margin, 7.5)
+        # 40 m at 1 m/s: inside the marginal range, 15 m beyond the band's (weight 0).
+        self.assertEqual(limiting_input(r, 1.0, 1.0, 40.0), "spacing")
+        self.assertEqual(limiting_input(r, 11.0, 11.0, 40.0), "speed")   # all inside: the first
+        self.assertEqual(interaction_range(r), 100.0)
+        del r["spacing_by_speed"]
+        self.assertEqual(spacing_range_at(r, 1.0), (6.0, 80.0, 20.0))
 
 
 if __name__ == "__main__":

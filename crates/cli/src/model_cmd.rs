@@ -89,4 +89,24 @@ fn print_domain(d: &OperatingDomain) {
     row("v m/s", &d.speed_mps);
     row("Δv m/s", &d.delta_v_mps);
     row("spacing m", &d.spacing_m);
+    if !d.spacing_by_speed.is_empty() {
+        println!("spacing m by speed (the model's spacing weight at each speed):");
+        println!(
+            "{:<12} {:>9} {:>9} {:>9} {:>9}",
+            "v m/s (of)", "low", "high", "margin", "inputs"
+        );
+        for b in &d.spacing_by_speed {
+            println!(
+                "{:<12} {:>9.2} {:>9.2} {:>9.2} {:>9}",
+                format!(
+                    "{:.0} ({:.0}–{:.0})",
+                    b.speed_mps, b.speed_low_mps, b.speed_high_mps
+                ),
+                b.spacing_m.low,
+                b.spacing_m.high,
+                b.spacing_m.margin,
+                b.samples
+            );
+        }
+    }
 }

@@ -7,11 +7,12 @@
 //! respect the vehicle type and the road; [`decide`] gives any model the same frame:
 //!
 //! 1. **Operating domain.** A model records the region of inputs its training data covers
-//!    ([`OperatingDomain`], per-input quantiles). Inside it the model drives; outside it a
-//!    documented fallback drives; in a margin around it the two are blended linearly
-//!    ([`OperatingDomain::weight`]), so no acceleration jumps at the edge. The learned model's
-//!    own inputs are clamped to the domain plus its margin ([`OperatingDomain::clamp`]), so its
-//!    carried state never sees values it was not trained on.
+//!    ([`OperatingDomain`]: per-input quantiles, and the spacing's quantiles at each speed,
+//!    [`SpacingBand`], since recorded drivers keep longer spacings the faster they drive). Inside
+//!    it the model drives; outside it a documented fallback drives; in a margin around it the two
+//!    are blended linearly ([`OperatingDomain::weight`]), so no acceleration jumps at the edge.
+//!    The learned model's own inputs are clamped to the domain plus its margin
+//!    ([`OperatingDomain::clamp`]), so its carried state never sees values it was not trained on.
 //! 2. **Fallback: IDM with the vehicle's own parameters** ([`fallback_accel`]): a = accel, b =
 //!    decel, v0 = the allowed speed, s0 = minGap, T = tau, δ = 4 — the parametrisation of SUMO's
 //!    IDM. Without a leader (or a stop point) only its free-road term acts,
@@ -121,11 +122,53 @@ pub struct OperatingDomain {
     pub speed_mps: InputRange,
     /// Δv = leader speed − own speed (m/s).
     pub delta_v_mps: InputRange,
-    /// Front-to-front spacing (m). Its upper end is the model's interaction range.
+    /// Front-to-front spacing (m), over all speeds: what the model's inputs are clamped to.
     pub spacing_m: InputRange,
     /// How many input samples the ranges were measured on.
     pub samples: u64,
+    /// The spacing range at each speed ([`SpacingBand`], ascending, [`SPEED_BAND_MPS`] wide):
+    /// where it is recorded, the model's spacing weight is that of the band at the vehicle's
+    /// speed, not of `spacing_m`. Speed and spacing are far from independent in recorded driving
+    /// (the drop-in split's 99 % spacing is 44 m at 8–10 m/s and 101 m at 22–24 m/s, its 1 %
+    /// spacing 9.4 m and 17.7 m), so the box of the three marginal ranges holds states no
+    /// driver was recorded in: 80 m behind a leader at 10 m/s, say, where the model was never
+    /// shown a driver closing such a gap. Empty in cards measured before the bands were.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub spacing_by_speed: Vec<SpacingBand>,
 }
+
+/// The spacing range the training data covers around the speed `speed_mps`: the `quantile` and
+/// `1 − quantile` levels of the spacings recorded at speeds in `[speed_low_mps,
+/// speed_high_mps)`, with a blend margin of a quarter of its width (at least 5 m), as
+/// [`OperatingDomain::spacing_m`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpacingBand {
+    /// The speed the range holds at (m/s): between two bands' speeds it is interpolated.
+    pub speed_mps: f64,
+    /// The lowest speed of the inputs it was measured on (m/s).
+    pub speed_low_mps: f64,
+    /// Their upper speed (m/s), exclusive.
+    pub speed_high_mps: f64,
+    /// The spacing range (m) recorded at those speeds.
+    pub spacing_m: InputRange,
+    /// How many inputs it was measured on (at least [`MIN_BAND_SAMPLES`]).
+    pub samples: u64,
+}
+
+/// The spacing bands' speeds lie [`SPEED_BAND_MPS`] apart (1, 3, 5, … m/s).
+pub const SPEED_BAND_MPS: f64 = 2.0;
+
+/// Each band's range is measured on the inputs within half this of its speed (m/s): ±3 m/s, the
+/// band and its two neighbours. A model's answer is smooth in its speed input, so what it learned
+/// at 11 and 15 m/s informs 13 m/s; and bands measured on their own 2 m/s alone follow the
+/// sources' mix instead of the drivers (the drop-in split's 99 % spacing is 52 m at 10–12 m/s,
+/// 34 m at 12–14 m/s where congested I-80 dominates, 59 m at 14–16 m/s).
+pub const BAND_WINDOW_MPS: f64 = 6.0;
+
+/// The fewest inputs a band needs to have a spacing range of its own; sparser bands are left
+/// out, and the range at their speeds is that of the nearest recorded band (their speeds are
+/// mostly beyond the speed range, where the speed weight falls anyway).
+pub const MIN_BAND_SAMPLES: usize = 1000;
 
 /// The highest speed counted as standing still when a domain is measured (m/s): the data
 /// records standstill when its lowest speed is at most this ([`OperatingDomain::measure`]).
@@ -159,6 +202,25 @@ impl OperatingDomain {
             delta_v_mps: self.delta_v_mps.intersection(&other.delta_v_mps),
             spacing_m: self.spacing_m.intersection(&other.spacing_m),
             samples: self.samples.min(other.samples),
+            // The bands both record (the same speeds), intersected; bands of one only are left
+            // out, and where neither has any left the marginal spacing range holds.
+            spacing_by_speed: self
+                .spacing_by_speed
+                .iter()
+                .filter_map(|a| {
+                    other
+                        .spacing_by_speed
+                        .iter()
+                        .find(|b| (a.speed_mps - b.speed_mps).abs() < 1e-9)
+                        .map(|b| SpacingBand {
+                            spacing_m: a.spacing_m.intersection(&b.spacing_m),
+                            speed_low_mps: a.speed_low_mps.max(b.speed_low_mps),
+                            speed_high_mps: a.speed_high_mps.min(b.speed_high_mps),
+                            samples: a.samples.min(b.samples),
+                            ..*a
+                        })
+                })
+                .collect(),
         }
     }
 
@@ -172,13 +234,23 @@ impl OperatingDomain {
     /// standstill and the quantile — recorded driving, not extrapolation — and a queue standing
     /// at a red light is a state the model was trained on (the `drop-in` split's 1 % quantile is
     /// 0.48 m/s, with some 9,700 of its samples below it, so its queues were all blended).
+    ///
+    /// The spacing is also measured per speed band ([`SpacingBand`]: one every [`SPEED_BAND_MPS`]
+    /// from standstill, each on the inputs within [`BAND_WINDOW_MPS`]/2 of its speed, those with
+    /// at least [`MIN_BAND_SAMPLES`] inputs), with the same quantiles and margins.
     pub fn measure(inputs: impl IntoIterator<Item = FollowerInput>, quantile: f64) -> Option<Self> {
         let (mut v, mut dv, mut s) = (Vec::new(), Vec::new(), Vec::new());
+        let mut bands: Vec<Vec<f64>> = Vec::new();
         for i in inputs {
             if i.speed.is_finite() && i.leader_speed.is_finite() && i.spacing.is_finite() {
                 v.push(i.speed.get());
                 dv.push(i.delta_v().get());
                 s.push(i.spacing.get());
+                let k = (i.speed.get().max(0.0) / SPEED_BAND_MPS) as usize;
+                if bands.len() <= k {
+                    bands.resize_with(k + 1, Vec::new);
+                }
+                bands[k].push(i.spacing.get());
             }
         }
         if v.is_empty() {
@@ -194,6 +266,21 @@ impl OperatingDomain {
                 margin: (0.25 * (high - low)).max(floor),
             }
         };
+        // Band k holds at (k + ½)·SPEED_BAND_MPS, measured on the bins within BAND_WINDOW_MPS/2.
+        let reach = ((BAND_WINDOW_MPS / SPEED_BAND_MPS - 1.0) / 2.0).round() as usize;
+        let spacing_by_speed = (0..bands.len())
+            .filter_map(|k| {
+                let (lo, hi) = (k.saturating_sub(reach), (k + reach).min(bands.len() - 1));
+                let mut w: Vec<f64> = bands[lo..=hi].concat();
+                (w.len() >= MIN_BAND_SAMPLES).then(|| SpacingBand {
+                    speed_mps: (k as f64 + 0.5) * SPEED_BAND_MPS,
+                    speed_low_mps: lo as f64 * SPEED_BAND_MPS,
+                    speed_high_mps: (hi + 1) as f64 * SPEED_BAND_MPS,
+                    samples: w.len() as u64,
+                    spacing_m: range(&mut w, 5.0),
+                })
+            })
+            .collect();
         let samples = v.len() as u64;
         let mut speed = range(&mut v, 1.0);
         if v[0] <= STANDING_SPEED && speed.low < speed.margin {
@@ -205,23 +292,56 @@ impl OperatingDomain {
             delta_v_mps: range(&mut dv, 0.5),
             spacing_m: range(&mut s, 5.0),
             samples,
+            spacing_by_speed,
         })
+    }
+
+    /// The spacing range that holds at speed `v` (m/s): [`OperatingDomain::spacing_m`] where no
+    /// bands are recorded; else the bands' ranges interpolated linearly (low, high and margin)
+    /// between the centres of the two bands around `v`, and the nearest band's beyond the first
+    /// or the last centre — continuous in `v`.
+    pub fn spacing_at(&self, v: f64) -> InputRange {
+        let b = &self.spacing_by_speed;
+        let (Some(first), Some(last)) = (b.first(), b.last()) else {
+            return self.spacing_m;
+        };
+        if v <= first.speed_mps {
+            return first.spacing_m;
+        }
+        if v >= last.speed_mps {
+            return last.spacing_m;
+        }
+        let k = b.partition_point(|x| x.speed_mps <= v);
+        let (a, c) = (&b[k - 1], &b[k]);
+        let t = (v - a.speed_mps) / (c.speed_mps - a.speed_mps);
+        let lerp = |x: f64, y: f64| x + t * (y - x);
+        InputRange {
+            low: lerp(a.spacing_m.low, c.spacing_m.low),
+            high: lerp(a.spacing_m.high, c.spacing_m.high),
+            margin: lerp(a.spacing_m.margin, c.spacing_m.margin),
+        }
     }
 
     /// The model's interaction range (m): the spacing beyond which the domain gives the model no
     /// weight (the spacing range's upper end plus its margin). A leader further ahead leaves the
     /// vehicle on a free road, as far as the model is concerned (what the share accounting
     /// counts as free road).
+    /// With speed bands, the farthest reach of any band's range counts too.
     pub fn interaction_range_m(&self) -> f64 {
-        self.spacing_m.high + self.spacing_m.margin
+        self.spacing_by_speed
+            .iter()
+            .map(|b| b.spacing_m.high + b.spacing_m.margin)
+            .fold(self.spacing_m.high + self.spacing_m.margin, f64::max)
     }
 
-    /// The model's weight for `input`: the product of the three per-input weights; 1 well inside,
+    /// The model's weight for `input`: the product of the three per-input weights, the spacing's
+    /// that of the range at the vehicle's speed ([`OperatingDomain::spacing_at`]); 1 well inside,
     /// 0 outside the margins, continuous everywhere.
     pub fn weight(&self, input: &FollowerInput) -> f64 {
-        self.speed_mps.weight(input.speed.get())
+        let v = input.speed.get();
+        self.speed_mps.weight(v)
             * self.delta_v_mps.weight(input.delta_v().get())
-            * self.spacing_m.weight(input.spacing.get())
+            * self.spacing_at(v).weight(input.spacing.get())
     }
 
     /// `input` with v, Δv and spacing clamped to the domain plus its margins (the leader's speed
@@ -790,6 +910,7 @@ mod tests {
                 margin: 8.5,
             },
             samples: 1,
+            spacing_by_speed: Vec::new(),
         }
     }
 
@@ -849,6 +970,84 @@ mod tests {
         });
         let d = OperatingDomain::measure(moving, 0.01).unwrap();
         assert_eq!(d.speed_mps.low, 5.1);
+    }
+
+    /// The spacing is measured per speed band: a band's range is its own speeds' quantiles, the
+    /// range between band centres is interpolated, and the weight follows the band at the speed.
+    #[test]
+    fn spacing_bands_follow_the_speed() {
+        // 3,000 inputs at 1 m/s with spacings 5–15 m, 3,000 at 9 m/s with 40–60 m, and 10 at
+        // 17 m/s (too few for a band of their own).
+        let input = |v: f64, s: f64| FollowerInput {
+            speed: MetresPerSecond(v),
+            leader_speed: MetresPerSecond(v),
+            spacing: Metres(s),
+            leader_length: Metres(4.7),
+        };
+        let inputs = (0..3000)
+            .map(|i| input(1.0, 5.0 + 10.0 * i as f64 / 2999.0))
+            .chain((0..3000).map(|i| input(9.0, 40.0 + 20.0 * i as f64 / 2999.0)))
+            .chain((0..10).map(|_| input(17.0, 100.0)));
+        let d = OperatingDomain::measure(inputs, 0.01).unwrap();
+        let b = &d.spacing_by_speed;
+        // A band every 2 m/s, each on the inputs within ±3 m/s: 1 and 3 m/s see the slow cars,
+        // 7, 9 and 11 m/s the fast ones; 5 m/s sees none, 15–19 m/s only the ten.
+        let speeds: Vec<f64> = b.iter().map(|x| x.speed_mps).collect();
+        assert_eq!(speeds, [1.0, 3.0, 7.0, 9.0, 11.0]);
+        assert_eq!((b[0].speed_low_mps, b[0].speed_high_mps), (0.0, 4.0));
+        assert_eq!((b[3].speed_low_mps, b[3].speed_high_mps), (6.0, 12.0));
+        assert_eq!(b[0].samples, 3000);
+        let (slow, fast) = (b[0].spacing_m, b[3].spacing_m);
+        assert!((slow.low - 5.1).abs() < 0.01 && (slow.high - 14.9).abs() < 0.01);
+        assert!((fast.low - 40.2).abs() < 0.01 && (fast.high - 59.8).abs() < 0.01);
+        assert_eq!(slow.margin, 5.0); // a quarter of 9.8 m, floored at 5 m
+        assert_eq!(b[1].spacing_m, slow);
+        // At the bands' speeds their own ranges, halfway between two the mean of both, beyond
+        // the first and the last the nearest band's.
+        assert_eq!(d.spacing_at(0.0), slow);
+        assert_eq!(d.spacing_at(3.0), slow);
+        let mid = d.spacing_at(5.0);
+        assert!((mid.low - 0.5 * (slow.low + fast.low)).abs() < 1e-9);
+        assert!((mid.high - 0.5 * (slow.high + fast.high)).abs() < 1e-9);
+        assert_eq!(d.spacing_at(9.0), fast);
+        assert_eq!(d.spacing_at(30.0), fast);
+        let near = |a: InputRange, c: InputRange| {
+            (a.low - c.low).abs() < 1e-6 && (a.high - c.high).abs() < 1e-6
+        };
+        assert!(near(d.spacing_at(7.0 - 1e-9), d.spacing_at(7.0 + 1e-9)));
+        // 50 m at 1 m/s was never recorded (weight 0) though the marginal range holds it; at
+        // 9 m/s it is inside; 10 m at 9 m/s is far below the band's low end.
+        let w = |v: f64, s: f64| d.weight(&input(v, s));
+        assert!(d.spacing_m.weight(50.0) == 1.0);
+        assert_eq!(w(1.0, 50.0), 0.0);
+        assert_eq!(w(9.0, 50.0), 1.0);
+        assert_eq!(w(9.0, 10.0), 0.0);
+        assert_eq!(w(1.0, 10.0), 1.0);
+        // The interaction range is the farthest reach of any range.
+        let reach = |r: InputRange| r.high + r.margin;
+        let farthest = b
+            .iter()
+            .map(|x| reach(x.spacing_m))
+            .fold(reach(d.spacing_m), f64::max);
+        assert_eq!(d.interaction_range_m(), farthest);
+        // Serialised and read back the same; a card without bands reads as none.
+        let json = serde_json::to_string(&d).unwrap();
+        assert_eq!(serde_json::from_str::<OperatingDomain>(&json).unwrap(), d);
+        let old = OperatingDomain {
+            spacing_by_speed: Vec::new(),
+            ..d.clone()
+        };
+        let json = serde_json::to_string(&old).unwrap();
+        assert!(!json.contains("spacing_by_speed"));
+        assert_eq!(
+            serde_json::from_str::<OperatingDomain>(&json)
+                .unwrap()
+                .spacing_at(1.0),
+            d.spacing_m
+        );
+        // Intersected with itself, the bands stay; with a domain without bands, none are left.
+        assert_eq!(d.intersection(&d).spacing_by_speed, d.spacing_by_speed);
+        assert!(d.intersection(&old).spacing_by_speed.is_empty());
     }
 
     /// On a free road the vehicle follows IDM's free term to the allowed speed and never passes it.

@@ -307,6 +307,7 @@ mod tests {
             delta_v_mps: range(-3.0, 3.0),
             spacing_m: range(s.0, s.1),
             samples: 100,
+            spacing_by_speed: Vec::new(),
         };
         let e = Ensemble::new(
             "e",

@@ -34,6 +34,17 @@ fn domain_info(d: &OperatingDomain) -> pb::OperatingDomain {
             range("spacing", "m", &d.spacing_m),
         ],
         samples: d.samples,
+        spacing_by_speed: d
+            .spacing_by_speed
+            .iter()
+            .map(|b| pb::SpacingBand {
+                speed: b.speed_mps,
+                speed_low: b.speed_low_mps,
+                speed_high: b.speed_high_mps,
+                spacing: Some(range("spacing", "m", &b.spacing_m)),
+                samples: b.samples,
+            })
+            .collect(),
     }
 }
 

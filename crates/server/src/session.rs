@@ -842,6 +842,7 @@ mod tests {
             delta_v_mps: range(-5.0, 5.0, 1.0),
             spacing_m: range(5.0, 40.0, 10.0),
             samples: 100,
+            spacing_by_speed: Vec::new(),
         };
         assert_eq!(domain.interaction_range_m(), 50.0);
         let model = platoon_model::LstmModel::new(
