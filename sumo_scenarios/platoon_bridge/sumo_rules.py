@@ -389,18 +389,34 @@ class _Getters:
         self.own = own   # SUMO's own speed and the blinkers: only where a server commands
         self.lanes = lanes
 
+    def getter(self, name: str):
+        """libsumo's ``vehicle.<name>``, as the compiled function its Python wrapper calls where
+        there is one (each wrapper is a plain pass-through; calling past it made the five reads
+        per vehicle 1.80 → 1.43 µs, measured interleaved on Bologna's first 900 s). Its
+        ``getLeader`` answers ``("", -1)`` without a leader, never the wrapper's legacy ``None``;
+        the loop reads either as no leader. Through any other object (``bench``'s call counter)
+        its own attribute."""
+        try:
+            import libsumo
+            from libsumo import _libsumo
+        except ImportError:
+            return getattr(self.V, name)
+        if self.V is not libsumo.vehicle:
+            return getattr(self.V, name)
+        return getattr(_libsumo, f"vehicle_{name}", None) or getattr(self.V, name)
+
     def read(self) -> dict:
-        V, tc = self.V, self.tc
+        V, tc, get = self.V, self.tc, self.getter
         K_SPEED, K_LEADER, K_ALLOWED, K_LANE, K_LANEPOS, K_OWN, K_ROAD, K_POSITION, K_DISTANCE = (
             tc.VAR_SPEED, tc.VAR_LEADER, tc.VAR_ALLOWED_SPEED, tc.VAR_LANE_ID, tc.VAR_LANEPOSITION,
             tc.VAR_SPEED_WITHOUT_TRACI, tc.VAR_ROAD_ID, tc.VAR_POSITION, tc.VAR_DISTANCE)
-        speed, leader, allowed = V.getSpeed, V.getLeader, V.getAllowedSpeed
-        lane, lane_pos, own = V.getLaneID, V.getLanePosition, V.getSpeedWithoutTraCI
+        speed, leader, allowed = get("getSpeed"), get("getLeader"), get("getAllowedSpeed")
+        lane, lane_pos, own = get("getLaneID"), get("getLanePosition"), get("getSpeedWithoutTraCI")
         observed, with_own = self.observed, self.own
-        K_SIGNALS, signals, beside = tc.VAR_SIGNALS, V.getSignals, self.lanes.beside
-        road, get_road = self.road, V.getRoadID   # (an observed vehicle's is its lane's)
-        extra = [(k, f) for k, f, on in ((K_POSITION, V.getPosition, self.position),
-                                         (K_DISTANCE, V.getDistance, self.distance)) if on]
+        K_SIGNALS, signals, beside = tc.VAR_SIGNALS, get("getSignals"), self.lanes.beside
+        road, get_road = self.road, get("getRoadID")   # (an observed vehicle's is its lane's)
+        extra = [(k, f) for k, f, on in ((K_POSITION, get("getPosition"), self.position),
+                                         (K_DISTANCE, get("getDistance"), self.distance)) if on]
         out = {}
         for vid in V.getIDList():
             if vid in observed:
