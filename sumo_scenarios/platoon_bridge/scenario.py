@@ -77,6 +77,7 @@ def domain_ranges(card) -> dict | None:
              for b in card.domain.spacing_by_speed]
     if bands:
         out["spacing_by_speed"] = bands
+        out["spacing_speeds"] = [c for c, _ in bands]   # for bisect (key= needs Python 3.10)
     return out
 
 
@@ -97,7 +98,8 @@ def spacing_range_at(ranges: dict, v: float) -> tuple[float, float, float]:
         return bands[0][1]
     if v >= bands[-1][0]:
         return bands[-1][1]
-    k = bisect.bisect_right([c for c, _ in bands], v)
+    speeds = ranges.get("spacing_speeds") or [c for c, _ in bands]
+    k = bisect.bisect_right(speeds, v)
     (ca, a), (cb, b) = bands[k - 1], bands[k]
     t = (v - ca) / (cb - ca)
     return tuple(x + t * (y - x) for x, y in zip(a, b))

@@ -388,6 +388,9 @@ class _Getters:
         self.position, self.distance, self.road = position, distance, road
         self.own = own   # SUMO's own speed and the blinkers: only where a server commands
         self.lanes = lanes
+        names = ("getSpeed", "getLeader", "getAllowedSpeed", "getLaneID", "getLanePosition",
+                 "getSpeedWithoutTraCI", "getSignals", "getRoadID", "getPosition", "getDistance")
+        self.fns = {n: self.getter(n) for n in names}   # bound once, not per step
 
     def getter(self, name: str):
         """libsumo's ``vehicle.<name>``, as the compiled function its Python wrapper calls where
@@ -406,7 +409,7 @@ class _Getters:
         return getattr(_libsumo, f"vehicle_{name}", None) or getattr(self.V, name)
 
     def read(self) -> dict:
-        V, tc, get = self.V, self.tc, self.getter
+        V, tc, get = self.V, self.tc, self.fns.__getitem__
         K_SPEED, K_LEADER, K_ALLOWED, K_LANE, K_LANEPOS, K_OWN, K_ROAD, K_POSITION, K_DISTANCE = (
             tc.VAR_SPEED, tc.VAR_LEADER, tc.VAR_ALLOWED_SPEED, tc.VAR_LANE_ID, tc.VAR_LANEPOSITION,
             tc.VAR_SPEED_WITHOUT_TRACI, tc.VAR_ROAD_ID, tc.VAR_POSITION, tc.VAR_DISTANCE)

@@ -12,12 +12,14 @@ use platoon_model::checkpoint;
 pub enum ModelCommand {
     /// Measure the region of inputs a checkpoint's training data covers (per-input quantiles of
     /// speed, Δv and spacing over every follower and step of the split's training windows, fit and
-    /// validation) and record it in the checkpoint's model.json (the content hash changes, the
+    /// validation, and the spacing's quantiles every 2 m/s of speed, each over the inputs within
+    /// ±3 m/s) and record it in the checkpoint's model.json (the content hash changes, the
     /// weights do not). `platoon train` records it by itself; this is for older checkpoints.
     ///
     /// The server reports the domain (`GetModel`); drop-in sessions (the SUMO bridge's scenario
-    /// mode) let the model drive inside it and IDM with the vehicle's parameters outside, blended
-    /// over a margin of a quarter of each range.
+    /// mode) let the model drive inside it (the spacing judged by the range at the vehicle's
+    /// speed) and IDM with the vehicle's parameters outside, blended over a margin of a quarter
+    /// of each range.
     Domain {
         /// The checkpoint: a shipped model's name or a checkpoint folder.
         #[arg(long, default_value = crate::models::SHIPPED_MODEL)]

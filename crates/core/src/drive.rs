@@ -126,13 +126,14 @@ pub struct OperatingDomain {
     pub spacing_m: InputRange,
     /// How many input samples the ranges were measured on.
     pub samples: u64,
-    /// The spacing range at each speed ([`SpacingBand`], ascending, [`SPEED_BAND_MPS`] wide):
-    /// where it is recorded, the model's spacing weight is that of the band at the vehicle's
-    /// speed, not of `spacing_m`. Speed and spacing are far from independent in recorded driving
-    /// (the drop-in split's 99 % spacing is 44 m at 8–10 m/s and 101 m at 22–24 m/s, its 1 %
-    /// spacing 9.4 m and 17.7 m), so the box of the three marginal ranges holds states no
-    /// driver was recorded in: 80 m behind a leader at 10 m/s, say, where the model was never
-    /// shown a driver closing such a gap. Empty in cards measured before the bands were.
+    /// The spacing range at each speed ([`SpacingBand`], ascending, [`SPEED_BAND_MPS`] apart):
+    /// where it is recorded, the model's spacing weight is that of the range at the vehicle's
+    /// speed ([`OperatingDomain::spacing_at`]), not of `spacing_m`. Speed and spacing are far from
+    /// independent in recorded driving (the drop-in split's 99 % spacing is 44 m at 9 m/s and
+    /// 96 m at 25 m/s, its 1 % spacing 8.7 m and 18.5 m), so the box of the three marginal
+    /// ranges holds states no driver was recorded in: 80 m behind a leader at 10 m/s, say, where
+    /// the model was never shown a driver closing such a gap. Empty in cards measured before the
+    /// bands were.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub spacing_by_speed: Vec<SpacingBand>,
 }
@@ -240,17 +241,15 @@ impl OperatingDomain {
     /// at least [`MIN_BAND_SAMPLES`] inputs), with the same quantiles and margins.
     pub fn measure(inputs: impl IntoIterator<Item = FollowerInput>, quantile: f64) -> Option<Self> {
         let (mut v, mut dv, mut s) = (Vec::new(), Vec::new(), Vec::new());
-        let mut bands: Vec<Vec<f64>> = Vec::new();
+        // Spacings by speed bin (SPEED_BAND_MPS wide from standstill), only the bins with inputs.
+        let mut bins: std::collections::BTreeMap<u64, Vec<f64>> = Default::default();
         for i in inputs {
             if i.speed.is_finite() && i.leader_speed.is_finite() && i.spacing.is_finite() {
                 v.push(i.speed.get());
                 dv.push(i.delta_v().get());
                 s.push(i.spacing.get());
-                let k = (i.speed.get().max(0.0) / SPEED_BAND_MPS) as usize;
-                if bands.len() <= k {
-                    bands.resize_with(k + 1, Vec::new);
-                }
-                bands[k].push(i.spacing.get());
+                let k = (i.speed.get().max(0.0) / SPEED_BAND_MPS) as u64;
+                bins.entry(k).or_default().push(i.spacing.get());
             }
         }
         if v.is_empty() {
@@ -266,12 +265,19 @@ impl OperatingDomain {
                 margin: (0.25 * (high - low)).max(floor),
             }
         };
-        // Band k holds at (k + ½)·SPEED_BAND_MPS, measured on the bins within BAND_WINDOW_MPS/2.
-        let reach = ((BAND_WINDOW_MPS / SPEED_BAND_MPS - 1.0) / 2.0).round() as usize;
-        let spacing_by_speed = (0..bands.len())
+        // Band k holds at (k + ½)·SPEED_BAND_MPS, measured on the bins within BAND_WINDOW_MPS/2
+        // of it: every k up to the highest bin whose window holds a bin with inputs.
+        let reach = ((BAND_WINDOW_MPS / SPEED_BAND_MPS - 1.0) / 2.0).round() as u64;
+        let last = bins.keys().next_back().copied().unwrap_or(0);
+        let candidates: std::collections::BTreeSet<u64> = bins
+            .keys()
+            .flat_map(|&b| b.saturating_sub(reach)..=(b + reach).min(last))
+            .collect();
+        let spacing_by_speed = candidates
+            .into_iter()
             .filter_map(|k| {
-                let (lo, hi) = (k.saturating_sub(reach), (k + reach).min(bands.len() - 1));
-                let mut w: Vec<f64> = bands[lo..=hi].concat();
+                let (lo, hi) = (k.saturating_sub(reach), (k + reach).min(last));
+                let mut w: Vec<f64> = bins.range(lo..=hi).flat_map(|(_, b)| b).copied().collect();
                 (w.len() >= MIN_BAND_SAMPLES).then(|| SpacingBand {
                     speed_mps: (k as f64 + 0.5) * SPEED_BAND_MPS,
                     speed_low_mps: lo as f64 * SPEED_BAND_MPS,
@@ -323,10 +329,9 @@ impl OperatingDomain {
     }
 
     /// The model's interaction range (m): the spacing beyond which the domain gives the model no
-    /// weight (the spacing range's upper end plus its margin). A leader further ahead leaves the
-    /// vehicle on a free road, as far as the model is concerned (what the share accounting
-    /// counts as free road).
-    /// With speed bands, the farthest reach of any band's range counts too.
+    /// weight at any speed (the largest upper end plus margin of the spacing range and of every
+    /// speed band's). A leader further ahead leaves the vehicle on a free road, as far as the
+    /// model is concerned (what the share accounting counts as free road).
     pub fn interaction_range_m(&self) -> f64 {
         self.spacing_by_speed
             .iter()
