@@ -761,8 +761,8 @@ async fn undecodable_request_is_invalid_argument() {
 }
 
 /// `GetModel` says how a shipped residual model is served, as its model.json records it: the
-/// default drop-in model on each vehicle's own IDM, bounded; the former default on its trained
-/// base, unbounded.
+/// default drop-in model on each vehicle's own IDM, bounded, scaled below its base's accel; the
+/// former default on its trained base, unbounded, never scaled.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn get_model_says_how_a_residual_is_served() {
     for (name, base, bound) in [
@@ -790,11 +790,20 @@ async fn get_model_says_how_a_residual_is_served() {
             .await
             .unwrap()
             .into_inner();
+        // On the vehicle's own IDM, scaled for a vehicle less able than the trained base.
+        let scaled = if base == "vehicle" {
+            meta["base"]["accel"]
+                .as_f64()
+                .expect("a residual's base accel")
+        } else {
+            0.0
+        };
         assert_eq!(
             info.residual,
             Some(pb::Residual {
                 base: base.into(),
-                bound_mps2: bound
+                bound_mps2: bound,
+                scaled_below_accel_mps2: scaled,
             }),
             "{name}"
         );

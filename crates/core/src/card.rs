@@ -97,6 +97,10 @@ pub struct ResidualCard {
     pub on_vehicle_idm: bool,
     /// The bound of the residual, m/s² (it enters as B·tanh(r/B)); `None` when unbounded.
     pub bound_mps2: Option<f64>,
+    /// On the vehicle's own IDM: the trained base's accel, m/s². A vehicle with a lower max
+    /// acceleration gets the residual scaled by the ratio of the two
+    /// (`platoon_model::residual_scale`); `None` when never scaled (the trained base).
+    pub scaled_below_accel_mps2: Option<f64>,
 }
 
 /// A model's description.

@@ -98,7 +98,7 @@ pub use checkpoint::{
 };
 pub use model::{
     DT_TOLERANCE_S, Kernel, LstmModel, MAX_DEFAULT_THREADS, ModelError, PARALLEL_MIN_CHUNK,
-    THREADS_ENV,
+    THREADS_ENV, residual_scale,
 };
 pub use weights::{
     INPUTS, LayerWeights, LstmWeights, Normalizer, PAPER_HIDDEN, SplitMix64, WeightsError,

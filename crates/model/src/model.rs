@@ -505,9 +505,10 @@ impl CarFollowingModel for LstmModel {
             state_floats: self.state_len,
             domain: self.domain.clone(),
             record: self.training.clone(),
-            residual: self.base.map(|_| platoon_core::ResidualCard {
+            residual: self.base.map(|b| platoon_core::ResidualCard {
                 on_vehicle_idm: self.vehicle_base(),
                 bound_mps2: self.residual_bound,
+                scaled_below_accel_mps2: self.vehicle_base().then_some(b.accel.get()),
             }),
         }
     }
@@ -535,7 +536,8 @@ impl CarFollowingModel for LstmModel {
         );
     }
 
-    /// With a vehicle base ([`LstmModel::with_vehicle_base`]): the bounded residual plus each
+    /// With a vehicle base ([`LstmModel::with_vehicle_base`]): the bounded residual, scaled by
+    /// [`residual_scale`] (a vehicle less able than the trained base), plus each
     /// vehicle's own IDM (its limits' accel, decel, minGap and tau, the trained base's desired
     /// speed and δ; the leader as `inputs` shows it). Otherwise [`CarFollowingModel::step`].
     fn step_vehicles(
@@ -563,8 +565,30 @@ impl CarFollowingModel for LstmModel {
                 time_headway: lim.time_headway,
                 ..trained
             };
-            *a = MetresPerSecondSquared(self.bounded(a.get()) + base.acceleration(inp).get());
+            let scale = residual_scale(lim.accel, trained.accel);
+            *a = MetresPerSecondSquared(
+                scale * self.bounded(a.get()) + base.acceleration(inp).get(),
+            );
         }
+    }
+}
+
+/// The factor on a residual served on a vehicle's own IDM ([`LstmModel::with_vehicle_base`]):
+/// `min(1, vehicle accel / trained base accel)`, and 0 for a vehicle that cannot accelerate.
+///
+/// Why: the residual is a correction in m/s² that drivers of the trained base's accel made
+/// (1.4 m/s² for the shipped drop-in models, cars). IDM's answer is proportional to the
+/// vehicle's max acceleration, so on a less able vehicle the same correction weighs more: on a
+/// truck's 0.8 m/s², behind a leader at its own speed at 10 m/s and 30–40 m, the unscaled
+/// residual answered −0.36 / −0.51 m/s² where the truck's IDM answers +0.40 / +0.58, and the
+/// learned trucks crawled (`sumo_scenarios/README.md`). Scaled by the ratio, the correction
+/// keeps the proportion IDM keeps. Never above 1: no recorded driver showed what a more able
+/// vehicle's correction would be, and amplifying one would extrapolate it.
+pub fn residual_scale(vehicle: MetresPerSecondSquared, trained: MetresPerSecondSquared) -> f64 {
+    if trained.get() > 0.0 {
+        (vehicle.get() / trained.get()).clamp(0.0, 1.0)
+    } else {
+        1.0
     }
 }
 

@@ -490,8 +490,18 @@ fn residual_checkpoints_add_their_base_idm() {
 
 /// A bounded residual on the vehicle's own IDM (`residual_bound`, `drop_in_base: "vehicle"`):
 /// both survive the round trip; offline the model stays within the bound of its trained base;
-/// in a drop-in step the same residual is added to each vehicle's own IDM instead; a model
+/// in a drop-in step the same residual is added to each vehicle's own IDM instead, scaled by
+/// the vehicle's accel over the base's where that is lower (and the card says so); a model
 /// without a vehicle base ignores the vehicles; bad values are refused naming their field.
+/// The card's `scaled_below_accel_mps2` of a residual model.
+fn card_scale(model: &platoon_model::LstmModel) -> Option<f64> {
+    use platoon_core::CarFollowingModel;
+    model
+        .card()
+        .residual
+        .and_then(|r| r.scaled_below_accel_mps2)
+}
+
 #[test]
 fn bounded_residuals_on_the_vehicles_own_idm() {
     use platoon_core::drive::VehicleLimits;
@@ -516,7 +526,9 @@ fn bounded_residuals_on_the_vehicles_own_idm() {
     assert!(model.vehicle_base());
     assert_eq!(model.residual_bound(), Some(bound));
 
-    // SUMO's default passenger car on a 13.89 m/s street: not the trained base.
+    // SUMO's default passenger car on a 13.89 m/s street: not the trained base, and more able
+    // than it (its residual is not scaled); every other vehicle a truck with 0.8 m/s² (scaled
+    // by 0.8 / 1.4).
     let car = VehicleLimits {
         allowed_speed: MetresPerSecond(13.89),
         accel: MetresPerSecondSquared(2.6),
@@ -525,9 +537,18 @@ fn bounded_residuals_on_the_vehicles_own_idm() {
         min_gap: Metres(2.5),
         time_headway: S(1.0),
     };
+    let truck = VehicleLimits {
+        accel: MetresPerSecondSquared(0.8),
+        decel: MetresPerSecondSquared(4.0),
+        time_headway: S(1.5),
+        ..car
+    };
+    assert_eq!(card_scale(&model), Some(base.accel.get()));
     let n = 13;
     let inputs = bench_inputs(n, 9);
-    let limits = vec![car; n];
+    let limits: Vec<_> = (0..n)
+        .map(|k| if k % 2 == 0 { car } else { truck })
+        .collect();
     let s = model.state_len();
     let (mut s1, mut s2) = (vec![0.0f32; n * s], vec![0.0f32; n * s]);
     let zero = || vec![MetresPerSecondSquared::ZERO; n];
@@ -542,14 +563,16 @@ fn bounded_residuals_on_the_vehicles_own_idm() {
             assert!(residual.abs() <= bound + 1e-9, "vehicle {k}: {residual}");
             hit += usize::from(residual.abs() > 0.5 * bound);
             // The vType's accel, decel, minGap and tau; the trained base's desired speed.
+            let v = limits[k];
             let own = IdmParams {
-                accel: car.accel,
-                decel: car.decel,
-                min_gap: car.min_gap,
-                time_headway: car.time_headway,
+                accel: v.accel,
+                decel: v.decel,
+                min_gap: v.min_gap,
+                time_headway: v.time_headway,
                 ..base
             };
-            let want = own.acceleration(&inputs[k]).get() + residual;
+            let scale = if k % 2 == 0 { 1.0 } else { 0.8 / 1.4 };
+            let want = own.acceleration(&inputs[k]).get() + scale * residual;
             assert!((drop_in[k].get() - want).abs() < 1e-9, "vehicle {k}");
         }
     }
@@ -569,6 +592,11 @@ fn bounded_residuals_on_the_vehicles_own_idm() {
     trained.step(&inputs, &mut s1, &mut offline);
     trained.step_vehicles(&inputs, &limits, &mut s2, &mut drop_in);
     assert_eq!(offline, drop_in);
+    assert_eq!(
+        card_scale(&trained),
+        None,
+        "the trained base is never scaled"
+    );
 
     let keep = read_json(dir.path());
     for (field, value, says) in [

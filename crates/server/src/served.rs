@@ -89,6 +89,7 @@ impl ServedModel {
                 }
                 .into(),
                 bound_mps2: r.bound_mps2.unwrap_or(0.0),
+                scaled_below_accel_mps2: r.scaled_below_accel_mps2.unwrap_or(0.0),
             }),
         };
         Self {
