@@ -581,7 +581,7 @@ impl CarFollowingModel for LstmModel {
 /// vehicle's max acceleration, so on a less able vehicle the same correction weighs more: on a
 /// truck's 0.8 m/s², behind a leader at its own speed at 10 m/s and 30–40 m, the unscaled
 /// residual answered −0.36 / −0.51 m/s² where the truck's IDM answers +0.40 / +0.58, and the
-/// learned trucks crawled (`sumo_scenarios/README.md`). Scaled by the ratio, the correction
+/// learned trucks crawled (README, "Known limits"). Scaled by the ratio, the correction
 /// keeps the proportion IDM keeps. Never above 1: no recorded driver showed what a more able
 /// vehicle's correction would be, and amplifying one would extrapolate it.
 pub fn residual_scale(vehicle: MetresPerSecondSquared, trained: MetresPerSecondSquared) -> f64 {
