@@ -437,6 +437,10 @@ def parser() -> argparse.ArgumentParser:
     pr.add_argument("--speeds", default="5,10,15,20,25,30", help="m/s (default %(default)s)")
     pr.add_argument("--spacings", default="10,20,30,40,50,60,80,100",
                     help="front-to-front m (default %(default)s)")
+    pr.add_argument("--delta-v", type=float, default=0.0, metavar="MPS",
+                    help="the leader drives this much faster than the vehicle (negative: "
+                         "slower; the spacing is held all the same, so the answer is the "
+                         "model's to that situation, e.g. a leader pulling away; default 0)")
     pr.add_argument("--hold", type=float, default=20.0, metavar="S",
                     help="seconds held in each situation before the answer is read (default "
                          "%(default)s)")

@@ -1,9 +1,9 @@
 """``probe``: a served model's steady-following response, beside IDM with the same vehicle.
 
 For each (speed, spacing) of a grid, one vehicle follows a leader that drives at the vehicle's
-own speed at a constant spacing, for ``hold`` seconds of steps (the model's carried state
-settles on that situation); the acceleration the server answers at the last step is the
-model's response there (the drop-in frame SUMO gets: domain blend, fallback, the vehicle's
+own speed (``--delta-v``: that much faster, or slower) at a constant spacing, for ``hold``
+seconds of steps (the model's carried state settles on that situation); the acceleration the
+server answers at the last step is the model's response there (the drop-in frame SUMO gets: domain blend, fallback, the vehicle's
 accel and decel; no safe speed). Beside it, IDM with the vehicle's own parameters (a = accel,
 b = decel, v0 = the allowed speed, s0 = minGap, T = tau, δ = 4: what SUMO's IDM would ask in
 that situation, without its sub-steps), bounded as the server's frame bounds the model
@@ -25,15 +25,6 @@ from .errors import EXIT_OK, UsageError
 from .output import write_atomically
 
 
-def idm(v: float, spacing: float, length: float, accel: float, decel: float, v0: float,
-        s0: float, tau: float) -> float:
-    """IDM's acceleration (δ = 4) behind a leader at the same speed, ``spacing`` m ahead (front
-    to front, the leader ``length`` m long)."""
-    gap = max(spacing - length, 1e-6)
-    s_star = s0 + v * tau
-    return accel * (1.0 - (v / v0) ** 4 - (s_star / gap) ** 2)
-
-
 def _floats(spec: str, name: str) -> list[float]:
     try:
         vals = [float(x) for x in spec.split(",") if x.strip()]
@@ -45,8 +36,9 @@ def _floats(spec: str, name: str) -> list[float]:
 
 
 def probe(session, speeds: list[float], spacings: list[float], veh: dict, hold_s: float,
-          dt: float) -> list[dict]:
-    """The grid's rows: speed, spacing, the model's acceleration and weight, and IDM's."""
+          dt: float, delta_v: float = 0.0) -> list[dict]:
+    """The grid's rows: speed, spacing, the model's acceleration and weight, and IDM's (with
+    its approach term: the leader ``delta_v`` m/s faster, never below standstill)."""
     grid = [(v, s) for v in speeds for s in spacings]
     n = len(grid)
     ids = list(range(1, n + 1))
@@ -55,17 +47,18 @@ def probe(session, speeds: list[float], spacings: list[float], veh: dict, hold_s
                "decel_mps2": col(veh["decel"]), "emergency_decel_mps2": col(veh["edecel"]),
                "min_gap_m": col(veh["min_gap"]), "time_headway_s": col(veh["tau"]),
                "leader_decel_mps2": col(veh["decel"])}
+    leader = [max(0.0, v + delta_v) for v, _ in grid]
     r = None
     for _ in range(max(1, round(hold_s / dt))):
-        r = session.step(ids, [v for v, _ in grid], [v for v, _ in grid], [s for _, s in grid],
+        r = session.step(ids, [v for v, _ in grid], leader, [s for _, s in grid],
                          col(veh["length"]), col(True), drop_in=drop_in)
     weights = r.model_weight or [1.0] * n
     rows = []
-    for (v, s), a, w in zip(grid, r.acceleration, weights):
-        i = idm(v, s, veh["length"], veh["accel"], veh["decel"], veh["allowed"], veh["min_gap"],
-                veh["tau"])
-        rows.append({"speed_mps": v, "spacing_m": s, "model_mps2": a, "model_weight": w,
-                     "idm_mps2": frame(i, v, veh, dt)})
+    for (v, s), lv, a, w in zip(grid, leader, r.acceleration, weights):
+        i = idm_dv(v, lv, s - veh["length"], veh["accel"], veh["decel"], veh["allowed"],
+                   veh["min_gap"], veh["tau"])
+        rows.append({"speed_mps": v, "spacing_m": s, "leader_speed_mps": lv, "model_mps2": a,
+                     "model_weight": w, "idm_mps2": frame(i, v, veh, dt)})
     return rows
 
 
@@ -185,7 +178,7 @@ def discharge_table(res: dict, model: str) -> str:
             f"{m['min_bumper_gap_m']:.2f} / {i['min_bumper_gap_m']:.2f} m\n")
 
 
-def table(rows: list[dict], spacings: list[float], model: str) -> str:
+def table(rows: list[dict], spacings: list[float], model: str, delta_v: float = 0.0) -> str:
     head = ("| speed m/s \\ spacing m | " + " | ".join(f"{s:g}" for s in spacings) + " |\n"
             + "|---|" + "---|" * len(spacings) + "\n")
     by = {}
@@ -197,7 +190,9 @@ def table(rows: list[dict], spacings: list[float], model: str) -> str:
                  + ("" if r["model_weight"] >= 1.0 else f" (w {r['model_weight']:.2f})")
                  for r in rs]
         body += f"| {v:g} | " + " | ".join(cells) + " |\n"
-    return (f"{model} / IDM with the same vehicle, m/s², behind a leader at the same speed (w: "
+    leader = ("at the same speed" if delta_v == 0 else
+              f"{abs(delta_v):g} m/s {'faster' if delta_v > 0 else 'slower'}")
+    return (f"{model} / IDM with the same vehicle, m/s², behind a leader {leader} (w: "
             "the model's weight where below 1, blended with the fallback)\n\n" + head + body)
 
 
@@ -213,14 +208,15 @@ def run(a, open_session) -> int:
         if a.discharge:
             res = discharge(sess, a.discharge, veh, a.hold, a.dt, a.duration)
         else:
-            rows = probe(sess, speeds, spacings, veh, a.hold, a.dt)
+            rows = probe(sess, speeds, spacings, veh, a.hold, a.dt, a.delta_v)
     if a.discharge:
         md = discharge_table(res, name)
         doc = {"model": name, "vehicle": veh, "hold_s": a.hold, "dt_s": a.dt,
                "discharge": res}
     else:
-        md = table(rows, spacings, name)
-        doc = {"model": name, "vehicle": veh, "hold_s": a.hold, "dt_s": a.dt, "rows": rows}
+        md = table(rows, spacings, name, a.delta_v)
+        doc = {"model": name, "vehicle": veh, "hold_s": a.hold, "dt_s": a.dt,
+               "delta_v_mps": a.delta_v, "rows": rows}
     print(md)
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)

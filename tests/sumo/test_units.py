@@ -143,15 +143,15 @@ class Probe(unittest.TestCase):
     acceleration, bounded by the vehicle's decel — the probe's own IDM column; and the drop-in
     model's row comes back for every grid point."""
 
-    def run_probe(self, model: str, tau: float = 1.5) -> dict:
+    def run_probe(self, model: str, tau: float = 1.5, *extra: str) -> dict:
         from platoon_bridge.server import LocalServer
-        out = tmpdir(f"probe-{model}-{tau}")
+        out = tmpdir(f"probe-{model}-{tau}-{'-'.join(extra)}")
         srv = LocalServer(model=model, binary=binary()).start()
         try:
             p = run_bridge("probe", "--server", srv.address, "--accel", "1.4", "--decel", "2.0",
                            "--vehicle-min-gap", "2", "--tau", str(tau), "--length", "4.7",
                            "--allowed", "30", "--speeds", "5,15,25", "--spacings",
-                           "20,40,60,90", "--out", str(out))
+                           "20,40,60,90", *extra, "--out", str(out))
         finally:
             srv.stop()
         self.assertEqual(p.returncode, 0, p.stderr[-3000:])
@@ -167,6 +167,31 @@ class Probe(unittest.TestCase):
             self.assertAlmostEqual(row["idm_mps2"], min(max(want, -2.0), 1.4), places=9)
             self.assertAlmostEqual(row["model_mps2"], row["idm_mps2"], places=4, msg=row)
             self.assertEqual(row["model_weight"], 1.0)
+
+    def test_probe_of_idm_behind_a_leader_pulling_away_or_closing(self):
+        # --delta-v: the leader that much faster (slower); the served IDM's answer is IDM's with
+        # its approach term, s* = s0 + v·T + v·(v − v_leader) / (2·sqrt(a·b)).
+        for dv in (1.5, -2.0):
+            with self.subTest(delta_v=dv):
+                r = self.run_probe("idm", 1.5, "--delta-v", str(dv))
+                self.assertEqual(r["delta_v_mps"], dv)
+                self.assertEqual(len(r["rows"]), 12)
+                for row in r["rows"]:
+                    v, s = row["speed_mps"], row["spacing_m"]
+                    self.assertEqual(row["leader_speed_mps"], v + dv)
+                    s_star = 2 + max(0.0, 1.5 * v - v * dv / (2 * (1.4 * 2.0) ** 0.5))
+                    want = 1.4 * (1 - (v / 30) ** 4 - (s_star / (s - 4.7)) ** 2)
+                    self.assertAlmostEqual(row["idm_mps2"], min(max(want, -2.0), 1.4),
+                                           places=9)
+                    self.assertAlmostEqual(row["model_mps2"], row["idm_mps2"], places=4,
+                                           msg=row)
+                # The approach term matters on this grid: a closing leader brakes the answer.
+                same = {(x["speed_mps"], x["spacing_m"]): x["idm_mps2"]
+                        for x in self.run_probe("idm")["rows"]}
+                moved = [row for row in r["rows"]
+                         if abs(row["idm_mps2"] - same[(row["speed_mps"], row["spacing_m"])])
+                         > 0.05]
+                self.assertTrue(moved, f"Δv {dv} changed no answer")
 
     def run_discharge(self, model: str, *extra: str) -> tuple[int, dict]:
         from platoon_bridge.server import LocalServer
