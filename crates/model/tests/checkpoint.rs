@@ -488,11 +488,6 @@ fn residual_checkpoints_add_their_base_idm() {
     }
 }
 
-/// A bounded residual on the vehicle's own IDM (`residual_bound`, `drop_in_base: "vehicle"`):
-/// both survive the round trip; offline the model stays within the bound of its trained base;
-/// in a drop-in step the same residual is added to each vehicle's own IDM instead, scaled by
-/// the vehicle's accel over the base's where that is lower (and the card says so); a model
-/// without a vehicle base ignores the vehicles; bad values are refused naming their field.
 /// The card's `scaled_below_accel_mps2` of a residual model.
 fn card_scale(model: &platoon_model::LstmModel) -> Option<f64> {
     use platoon_core::CarFollowingModel;
@@ -502,6 +497,11 @@ fn card_scale(model: &platoon_model::LstmModel) -> Option<f64> {
         .and_then(|r| r.scaled_below_accel_mps2)
 }
 
+/// A bounded residual on the vehicle's own IDM (`residual_bound`, `drop_in_base: "vehicle"`):
+/// both survive the round trip; offline the model stays within the bound of its trained base;
+/// in a drop-in step the same residual is added to each vehicle's own IDM instead, scaled by
+/// the vehicle's accel over the base's where that is lower (and the card says so); a model
+/// without a vehicle base ignores the vehicles; bad values are refused naming their field.
 #[test]
 fn bounded_residuals_on_the_vehicles_own_idm() {
     use platoon_core::drive::VehicleLimits;
