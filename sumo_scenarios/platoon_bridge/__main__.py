@@ -431,8 +431,9 @@ def parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_compare)
 
     pr = sub.add_parser("probe", help="a served model's steady-following response (a leader at "
-                                      "the vehicle's own speed) over a grid of speeds and "
-                                      "spacings, beside IDM with the same vehicle")
+                                      "the vehicle's own speed, or --delta-v faster) over a "
+                                      "grid of speeds and spacings, beside IDM with the same "
+                                      "vehicle")
     _server_args(pr, DROP_IN_MODEL)
     pr.add_argument("--speeds", default="5,10,15,20,25,30", help="m/s (default %(default)s)")
     pr.add_argument("--spacings", default="10,20,30,40,50,60,80,100",

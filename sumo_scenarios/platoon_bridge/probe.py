@@ -3,12 +3,13 @@
 For each (speed, spacing) of a grid, one vehicle follows a leader that drives at the vehicle's
 own speed (``--delta-v``: that much faster, or slower) at a constant spacing, for ``hold``
 seconds of steps (the model's carried state settles on that situation); the acceleration the
-server answers at the last step is the model's response there (the drop-in frame SUMO gets: domain blend, fallback, the vehicle's
-accel and decel; no safe speed). Beside it, IDM with the vehicle's own parameters (a = accel,
-b = decel, v0 = the allowed speed, s0 = minGap, T = tau, δ = 4: what SUMO's IDM would ask in
-that situation, without its sub-steps), bounded as the server's frame bounds the model
-(:func:`frame`: the vehicle's decel and accel, the allowed speed). Where a car-following model is meant to hold an equilibrium — close a large
-gap, open a short one — this table shows whether it does.
+server answers at the last step is the model's response there (the drop-in frame SUMO gets:
+domain blend, fallback, the vehicle's accel and decel; no safe speed). Beside it, IDM with the
+vehicle's own parameters (a = accel, b = decel, v0 = the allowed speed, s0 = minGap, T = tau,
+δ = 4: what SUMO's IDM would ask in that situation, without its sub-steps), bounded as the
+server's frame bounds the model (:func:`frame`: the vehicle's decel and accel, the allowed
+speed). Where a car-following model is meant to hold an equilibrium — close a large gap, open a
+short one — this table shows whether it does.
 
 ``--discharge N`` asks the question of a signalised city instead: how fast a standing queue of N
 leaves a stop line that turns green (:func:`discharge`: headways, saturation flow and start-up
@@ -200,6 +201,8 @@ def run(a, open_session) -> int:
     speeds, spacings = _floats(a.speeds, "speeds"), _floats(a.spacings, "spacings")
     veh = {"accel": a.accel, "decel": a.decel, "edecel": a.emergency_decel,
            "min_gap": a.vehicle_min_gap, "tau": a.tau, "length": a.length, "allowed": a.allowed}
+    if not math.isfinite(a.delta_v):
+        raise UsageError(f"--delta-v: a finite number of m/s, got {a.delta_v}")
     if min(veh.values()) <= 0:
         raise UsageError("the vehicle's accel, decel, emergency decel, min gap, tau, length and "
                          "allowed speed must be positive")
