@@ -75,6 +75,10 @@ def _shares(s: dict) -> str:
 
 
 def scenario_names(a) -> list[str]:
+    if not scenario.SHIPPED:
+        # A copy of the package without the shipped folder beside it (or inside it, installed)
+        # would otherwise run an empty suite and pass.
+        raise UsageError(f"no shipped scenarios: no */*.sumocfg under {scenario.SCENARIOS}")
     names = [s for s in (a.scenarios or "").split(",") if s] or list(scenario.SHIPPED)
     unknown = [n for n in names if n not in scenario.SHIPPED]
     if unknown:

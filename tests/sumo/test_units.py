@@ -262,3 +262,19 @@ class Probe(unittest.TestCase):
         for row in r["rows"]:
             self.assertLessEqual(row["model_mps2"], 1.4 + 1e-9)
             self.assertGreaterEqual(row["model_mps2"], -2.0 - 1e-9)
+
+
+class SuiteNames(unittest.TestCase):
+    """``suite`` without any shipped scenario is an error naming where it looked, not an empty
+    suite that passes (a copy of the package without ``scenarios/`` beside it ran none, exit 0)."""
+
+    def test_no_shipped_scenarios_is_an_error(self):
+        import argparse
+        from unittest import mock
+        from platoon_bridge import scenario, suite
+        from platoon_bridge.errors import UsageError
+        self.assertIn("ring", suite.scenario_names(argparse.Namespace(scenarios=None)))
+        with mock.patch.object(scenario, "SHIPPED", {}):
+            with self.assertRaises(UsageError) as e:
+                suite.scenario_names(argparse.Namespace(scenarios=None))
+        self.assertIn(str(scenario.SCENARIOS), str(e.exception))
