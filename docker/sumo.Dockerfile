@@ -51,8 +51,16 @@ ENV PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
     PLATOON_MODELS_DIR=/opt/platoon/models \
     PLATOON_DATA_DIR=/data
 # Generate the stubs at build time, as root: at run time they are up to date (the .proto's
-# SHA-256 matches) and the non-root user never needs to write into the package.
+# SHA-256 matches) and the non-root user never needs to write into the package. The compiled
+# observer of --sumo-only runs (platoon_bridge/observe.py) is built here too, into a cache the
+# user reads, with a compiler removed in the same layer: none is in the image.
+ENV PLATOON_BRIDGE_CACHE=/opt/platoon/cache
 RUN python3 -m platoon_bridge stubs --force
+RUN apt-get update \
+    && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends g++ \
+    && python3 sumo_scenarios/platoon_bridge/observe.py \
+    && apt-get purge -y --auto-remove g++ \
+    && rm -rf /var/lib/apt/lists/*
 
 RUN groupadd --system --gid 10001 platoon \
     && useradd --system --uid 10001 --gid platoon --home-dir /nonexistent --shell /usr/sbin/nologin platoon \

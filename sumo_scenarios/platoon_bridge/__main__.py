@@ -190,7 +190,7 @@ def cmd_scenario(a) -> int:
     fail_on = _fail_on(a.fail_on)
     if a.sumo_only:
         res = scenario.run(cfg, None, vtypes, a.end, use_traci=a.traci, seed=a.seed,
-                           on_server_loss=a.on_server_loss)
+                           on_server_loss=a.on_server_loss, observer=a.observer)
     else:
         with _session(a, f"platoon_bridge scenario {cfg.name}", scenario.step_length(cfg),
                       drop_in=True) as s:
@@ -313,7 +313,9 @@ def _bench_config(a) -> int:
           "process (the bridge's backend, simulationStep only). Wall times include loading the "
           "network; the server's start is not counted. The split is seconds summed over the run"
           + (f"; {calls:.2f} Python calls into SUMO per vehicle-step (counted in a "
-             f"{bench.COUNTED_STEPS_CONFIG}-step run of its own)." if calls else "."))
+             f"{bench.COUNTED_STEPS_CONFIG}-step run of its own)." if calls else ".")
+          + f" --sumo-only measured by the {rows[3].get('observer', 'python')} observer"
+            f" (platoon_bridge/observe.py).")
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         from .output import write_atomically
@@ -364,6 +366,12 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--sumo-only", action="store_true",
                    help="no server: every vehicle under SUMO's own model (the baseline, measured "
                         "alike on the vehicles of the marked vTypes)")
+    s.add_argument("--observer", choices=("auto", "compiled", "python"), default="auto",
+                   help="with --sumo-only on libsumo: who measures the run. auto (default): "
+                        "compiled code (platoon_bridge/observe.cpp, built on first use with g++ "
+                        "against Debian's libsumo headers) where it can be built, else Python; "
+                        "compiled: that or an error; python: the reference loop (the same "
+                        "measures, slower). summary.json's `observer` says which ran")
     s.add_argument("--fail-on", metavar="CHECKS",
                    help="exit 1 when the run has any of these (comma-separated): collision, "
                         "speed-limit, red-light, emergency-braking, teleport, min-gap; or all")

@@ -220,7 +220,8 @@ def _config_once(cfg: Path, end: float, vtypes: list[str], seed: int, session_fa
         rows.append({"run": name, "wall_s": wall, "sumo_step_s": ph[0], "read_s": ph[1],
                      "grpc_s": ph[2], "apply_s": ph[3], "vehicle_steps": res.vehicle_steps,
                      "driven_vehicle_steps": res.driven_vehicle_steps,
-                     "departed": res.departed, "backend": res.backend})
+                     "departed": res.departed, "backend": res.backend,
+                     "observer": res.observer})
     return rows
 
 

@@ -91,11 +91,12 @@ DOTS_UP_TO = 200_000
 GRID_CELLS = (500, 250)   # time × position cells of that grid
 
 
-def time_space_png(samples: list[tuple[float, float, float]], t_end: float, x_len: float,
+def time_space_png(samples, t_end: float, x_len: float,
                    vmax: float, title: str = "", ylabel: str = "position (m)") -> bytes:
     """A time-space diagram as PNG (Debian's matplotlib): time to the right, position upwards,
-    each (t, x, v) sample a dot coloured by speed (above DOTS_UP_TO samples, each cell of a
-    GRID_CELLS grid coloured by its mean speed), with axes, units and a speed colour bar."""
+    each (t, x, v) sample (a list of tuples or an (N, 3) array) a dot coloured by speed (above
+    DOTS_UP_TO samples, each cell of a GRID_CELLS grid coloured by its mean speed), with axes,
+    units and a speed colour bar."""
     import io
 
     import matplotlib
@@ -103,7 +104,7 @@ def time_space_png(samples: list[tuple[float, float, float]], t_end: float, x_le
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(10, 5.5), dpi=100)
-    if samples:
+    if len(samples):
         # One float array, not three tuples: matplotlib converts a tuple of Python floats
         # element by element through numpy's masked arrays (10 s for 600,000 samples, measured).
         import numpy as np

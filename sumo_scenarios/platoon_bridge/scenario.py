@@ -194,7 +194,9 @@ class ScenarioResult:
     end: float
     model: dict
     observed_types: list[str] = field(default_factory=list)
-    samples: list[tuple[float, float, float]] = field(default_factory=list)  # (t, x, v)
+    # (t, x, v) per observed vehicle-step: a list of tuples, or an (N, 3) numpy array from the
+    # compiled observer (column_max reads either).
+    samples: list[tuple[float, float, float]] = field(default_factory=list)
     x_len: float = 0.0
     # Whether the network is one closed loop (a ring road): positions are then along the loop.
     loop: bool = False
@@ -254,6 +256,9 @@ class ScenarioResult:
     # a step SUMO's own model drove: its junction approaches, stops, merges, free roads).
     commanded_brakings: int = 0
     design: str = "sumo"   # kept in summary.json: the suite's shards must agree on it
+    # Which loop measured the run: "compiled" (observe.cpp: libsumo without a server) or
+    # "python" (every other run; the reference).
+    observer: str = "python"
     sumo_calls: int = 0   # Python calls into SUMO (counted runs only: bench)
     # vType → vClass of the vTypes ``*`` left to SUMO (no road vehicles: rail, water, foot).
     left_to_sumo: dict = field(default_factory=dict)
@@ -263,14 +268,16 @@ def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None
         use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=None,
         record: bool = True, leader_length_as: float | None = None,
         sumo_args: list[str] | None = None, twin: bool = False,
-        count_calls: bool = False) -> ScenarioResult:
+        count_calls: bool = False, observer: str = "auto") -> ScenarioResult:
     """Runs ``cfg``; ``session=None`` leaves every vehicle to SUMO (the baseline), measured alike;
     with a session the vehicles of ``vtypes`` (``[]``: the marked ones, ``["*"]``: all) are
     driven by the server while SUMO keeps its rules (:mod:`platoon_bridge.sumo_rules`; ``twin``:
-    its bounding twins). ``sumo_args``: more SUMO options (outputs, …)."""
+    its bounding twins). ``sumo_args``: more SUMO options (outputs, …). ``observer``: ``auto``
+    measures a libsumo run without a server in compiled code where it can be built
+    (:mod:`platoon_bridge.observe`), ``python`` always in Python, ``compiled`` or an error."""
     from . import sumo_rules
     return sumo_rules.run(cfg, session, vtypes, end, use_traci, seed, on_server_loss, log,
-                          record, leader_length_as, sumo_args, twin, count_calls)
+                          record, leader_length_as, sumo_args, twin, count_calls, observer)
 
 
 class _Types:
@@ -319,6 +326,13 @@ def _loop_offsets(E, L) -> tuple[dict[str, float], float] | None:
         offsets[e] = x
         x += L.getLength(f"{e}_0")
     return offsets, x
+
+
+def column_max(samples, k: int) -> float:
+    """The largest value of column ``k`` of ``ScenarioResult.samples`` (either form)."""
+    if hasattr(samples, "shape"):
+        return float(samples[:, k].max())
+    return max(s[k] for s in samples)
 
 
 def measure_step(res: ScenarioResult, vid: str, v: float, prev_v: float | None, allowed: float,
@@ -386,6 +400,7 @@ def summary(res: ScenarioResult) -> dict:
         "overlaps_sent_as_zero": res.overlaps,
         "safety": res.safety,
         "design": res.design,
+        "observer": res.observer,
         **_share_summary(res),
         "complete": res.server_lost is None, "server_lost": res.server_lost,
         "timing": {"wall_s": res.wall_s, "step_median_ms": med * 1e3,
@@ -503,12 +518,12 @@ def write_outputs(out: Path, res: ScenarioResult) -> dict:
     from . import plots
     out.mkdir(parents=True, exist_ok=True)
     s = summary(res)
-    if res.samples and not plots.have_matplotlib():
+    if len(res.samples) and not plots.have_matplotlib():
         s["timespace"] = {"skipped": "matplotlib is not installed (apt-get install "
                                      "python3-matplotlib, or pip install 'platoon-bridge[plots]')"}
         print(f"platoon_bridge: no timespace.png: {s['timespace']['skipped']}", file=sys.stderr)
-    elif res.samples:
-        vmax = max(v for _, _, v in res.samples) or 1.0
+    elif len(res.samples):
+        vmax = column_max(res.samples, 2) or 1.0
         ring = res.loop
         ylabel = "position along the ring (m)" if ring else "network x coordinate (m)"
         title = (f"{res.config.name}: time-space diagram, {s.get('model', '?')} "

@@ -54,8 +54,10 @@ from pathlib import Path
 from .client import IdMap, Session
 from .controller import ServerDriver
 from .errors import UsageError
-from .scenario import (FREE_GAP, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES, STOP_BELOW,
+from .scenario import (FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES,
+                       SPEED_TOLERANCE, STOP_BELOW,
                        ScenarioResult, _cfg_value, _loop_offsets, _Types, change_size_bin,
+                       column_max,
                        domain_ranges, interaction_range, limiting_input, measure_step, run_end,
                        vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
@@ -186,7 +188,7 @@ def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None
         use_traci: bool = False, seed: int = 42, on_server_loss: str = "fail", log=None,
         record: bool = True, leader_length_as: float | None = None,
         sumo_args: list[str] | None = None, twin: bool = False,
-        count_calls: bool = False) -> ScenarioResult:
+        count_calls: bool = False, observer: str = "auto") -> ScenarioResult:
     """Runs ``cfg`` (see :func:`platoon_bridge.scenario.run`)."""
     end = run_end(cfg, end)
     cf_default = default_model(cfg, sumo_args)
@@ -203,7 +205,7 @@ def run(cfg: Path, session: Session | None, vtypes: list[str], end: float | None
         sumo = Sumo(args, use_traci=use_traci, base_flags=NEUTRAL_FLAGS, count_calls=count_calls)
         try:
             res = _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record,
-                       leader_length_as, twins, cf_default)
+                       leader_length_as, twins, cf_default, observer)
             res.sumo_calls = sumo.calls
             return res
         finally:
@@ -439,8 +441,78 @@ class _Getters:
         return out
 
 
+# The measures' constants (scenario.py), handed to the compiled observer: one source of each.
+OBSERVER_CONSTANTS = {"lookahead": LOOKAHEAD, "free_gap": FREE_GAP, "stop_below": STOP_BELOW,
+                      "moving_above": MOVING_ABOVE, "speed_tolerance": SPEED_TOLERANCE,
+                      "logged_events": LOGGED_EVENTS}
+_OBSERVER_NOTE: list[str] = []   # why the compiled observer is unavailable, logged once a process
+
+
+def _compiled_observer(observer: str, log, **kw):
+    """The compiled observer of a run without a server (:mod:`platoon_bridge.observe`), or None
+    where it is unavailable and ``observer`` is ``auto`` (the Python loop then runs; the reason
+    is logged once per process). ``observer="compiled"`` makes unavailability an error."""
+    from . import observe
+    try:
+        return observe.Observer(constants=OBSERVER_CONSTANTS, **kw)
+    except observe.Unavailable as e:
+        if observer == "compiled":
+            raise UsageError(f"--observer compiled: {e}") from None
+        if not _OBSERVER_NOTE:
+            _OBSERVER_NOTE.append(str(e))
+            log(f"platoon_bridge: the compiled observer is unavailable, measuring in Python "
+                f"(slower): {e}")
+        return None
+
+
+def _observe(sumo, res: ScenarioResult, obs, end: float, log, record: bool) -> ScenarioResult:
+    """The run without a server, measured by the compiled observer: SUMO steps, and one call
+    per step measures it (the same measures as the Python loop of :func:`_run`)."""
+    S = sumo.t.simulation
+    res.observer = "compiled"
+    t0 = time.perf_counter()
+    try:
+        while True:
+            ts = time.perf_counter()
+            with sumo.guard("simulation"):
+                if S.getMinExpectedNumber() <= 0 or S.getTime() >= end - 1e-9:
+                    break
+            t_step = time.perf_counter()
+            sumo.step()
+            t_read = time.perf_counter()
+            res.steps += 1
+            with sumo.guard("reading the simulation"):
+                events = obs.step()
+            for ev in events:
+                if "log" in ev:
+                    log(ev["log"])
+                elif "collision" in ev:
+                    res.collisions.append(ev["collision"])
+                else:
+                    res.red_light_violations.append(ev["red_light"])
+            t_done = time.perf_counter()
+            res.phase_s.append((t_read - t_step, t_done - t_read, 0.0, 0.0))
+            res.step_wall_s.append(t_done - ts)
+        res.wall_s = time.perf_counter() - t0
+        r = obs.results()
+        for name in ("departed", "arrived", "teleports", "vehicle_steps", "stops",
+                     "observed_steps", "speed_violations", "emergency_brakings", "free_steps",
+                     "speed_std_steps", "speed_sum", "speed_std_sum", "max_over_allowed",
+                     "max_decel", "free_speed_sum"):
+            setattr(res, name, r[name])
+        res.min_gap = math.inf if r["min_gap"] is None else r["min_gap"]
+        res.edge_entries = dict(r["edge_entries"])
+        if record:
+            res.samples = obs.samples()
+            if not res.loop and len(res.samples):
+                res.x_len = column_max(res.samples, 1)
+    finally:
+        obs.close()
+    return res
+
+
 def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as, twins,
-         cf_default):
+         cf_default, observer="auto"):
     import traci.constants as tc
     # The variables read per vehicle and step, bound once (a local is the cheapest lookup).
     K_SPEED, K_LEADER, K_ALLOWED, K_LANE, K_LANEPOS, K_OWN, K_ROAD, K_POSITION, K_DISTANCE = (
@@ -557,6 +629,13 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     reach_m = interaction_range(ranges) if ranges else math.inf
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
+    if session is None and not sumo.use_traci and observer != "python":
+        obs = _compiled_observer(observer, log, record=record, ring=ring, per_edge=per_edge,
+                                 dt=dt, observed_types=sorted(observed), edges=edges,
+                                 edge_start=edge_start, ring_length=C)
+        if obs is not None:
+            return _observe(sumo, res, obs, end, log, record)
+    res.observer = "python"
     t0 = time.perf_counter()
 
     def hand_back(name: str) -> None:
@@ -914,5 +993,5 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         res.server_emergency = session.emergency_braking
         res.safety = session.safety
     if not ring and res.samples:
-        res.x_len = max(x for _, x, _ in res.samples)
+        res.x_len = column_max(res.samples, 1)
     return res

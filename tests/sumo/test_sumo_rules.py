@@ -91,6 +91,82 @@ def with_drop_in_server(*args: str) -> subprocess.CompletedProcess:
         srv.stop()
 
 
+def crossings_grid(name: str) -> Path:
+    """netgenerate's 3×3 grid of signalised junctions with sidewalks and pedestrian crossings,
+    persons walking and SUMO's default cars (randomTrips, fixed seeds), junction collisions
+    checked and a short time-to-teleport: SUMO alone has collisions (cars into persons on the
+    crossings) and teleports there."""
+    d = tmpdir(name)
+    net = d / "net.net.xml"
+    p = subprocess.run(["netgenerate", "--grid", "--grid.number", "3", "--grid.length", "200",
+                        "--default-junction-type", "traffic_light", "--sidewalks.guess",
+                        "--crossings.guess", "--no-turnarounds", "-o", str(net), "--no-warnings"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    for args in (["-o", str(d / "ped.rou.xml"), "--pedestrians", "-p", "1", "--seed", "5"],
+                 ["-o", str(d / "car.trips.xml"), "-p", "0.7", "--seed", "3", "--fringe-factor",
+                  "5", "--prefix", "c", "--trip-attributes",
+                  'departLane="best" departSpeed="max"']):
+        p = subprocess.run([sys.executable, str(TOOLS / "randomTrips.py"), "-n", str(net),
+                            "-e", "400", *args], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+    (d / "run.sumocfg").write_text("""<configuration>
+    <input><net-file value="net.net.xml"/><route-files value="car.trips.xml,ped.rou.xml"/></input>
+    <time><begin value="0"/><end value="600"/><step-length value="0.5"/></time>
+    <processing><collision.check-junctions value="true"/><time-to-teleport value="20"/></processing>
+</configuration>
+""")
+    return d / "run.sumocfg"
+
+
+class CompiledObserver(unittest.TestCase):
+    """A run without a server on libsumo is measured in compiled code (observe.cpp); the Python
+    loop is the reference. Both must give the same summary, every count and every sum."""
+
+    def same(self, cfg: Path, vtypes: list[str], end: float | None = None) -> dict:
+        from platoon_bridge import scenario
+        got = {}
+        for observer in ("python", "compiled"):
+            res = scenario.run(cfg, None, vtypes, end, observer=observer, log=lambda m: None)
+            self.assertEqual(res.observer, observer)
+            s = scenario.summary(res)
+            s.pop("timing")
+            s.pop("observer")
+            got[observer] = (s, res.samples)
+        (a, sa), (b, sb) = got["python"], got["compiled"]
+        self.assertEqual(sorted(a), sorted(b))
+        for k in a:
+            if isinstance(a[k], float):
+                self.assertAlmostEqual(a[k], b[k], delta=1e-9 * max(1.0, abs(a[k])), msg=k)
+            else:
+                self.assertEqual(a[k], b[k], k)
+        self.assertEqual(len(sa), len(sb))
+        for p, q in zip(sa, sb):
+            for x, y in zip(p, q):
+                self.assertAlmostEqual(x, y, delta=1e-9 * max(1.0, abs(x)))
+        self.assertGreater(a["observed_vehicle_steps"], 1000)
+        return a
+
+    def test_shipped_scenarios(self):
+        from platoon_bridge import scenario
+        # Signals and stops (arterial), a closed loop (ring: positions along it), two marked
+        # vTypes with the per-edge flow count (lanedrop_mixed), a merge (onramp).
+        for name, vtypes in (("arterial", ["*"]), ("ring", []), ("lanedrop_mixed", []),
+                             ("onramp", ["*"])):
+            with self.subTest(name):
+                s = self.same(scenario.resolve_config(name), vtypes, 300)
+                if name == "ring":
+                    self.assertTrue(s["closed_loop"])
+                else:
+                    self.assertGreater(s["free_flow_vehicle_steps"], 0)
+
+    def test_collisions_and_teleports(self):
+        s = self.same(crossings_grid("observer-crossings"), ["*"])
+        self.assertGreater(s["collisions"], 0)
+        self.assertGreater(s["teleports"], 0)
+        self.assertGreater(s["emergency_brakings"], 0)
+
+
 class NullTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
