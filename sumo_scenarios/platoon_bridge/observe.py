@@ -107,15 +107,22 @@ def build() -> Path:
     if cxx_path is None:
         raise Unavailable(f"no C++ compiler `{cxx}` to build {SOURCE.name} "
                           f"(apt-get install g++, or set CXX)")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".observe.", suffix=".so", dir=out.parent)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".observe.", suffix=".so", dir=out.parent)
+    except OSError as e:
+        raise Unavailable(f"the cache {out.parent} is not writable ({e}): set "
+                          f"PLATOON_BRIDGE_CACHE to a folder that is") from None
     os.close(fd)
     try:
         # The module is named by its full path (it has no SONAME), so the dynamic loader binds
         # this object to the copy Python has already loaded.
         cmd = [cxx_path, "-O2", "-std=c++17", "-shared", "-fPIC", f"-I{inc}", "-o", tmp,
                str(SOURCE), str(module)]
-        p = subprocess.run(cmd, capture_output=True, text=True)
+        try:
+            p = subprocess.run(cmd, capture_output=True, text=True)
+        except OSError as e:
+            raise Unavailable(f"{cxx_path} could not run: {e}") from None
         if p.returncode != 0:
             raise Unavailable(f"compiling {SOURCE.name} failed: {' '.join(cmd)}\n"
                               f"{p.stderr.strip()[-2000:]}")

@@ -160,6 +160,25 @@ class CompiledObserver(unittest.TestCase):
                 else:
                     self.assertGreater(s["free_flow_vehicle_steps"], 0)
 
+    def test_without_a_usable_cache_python_measures_or_compiled_is_an_error(self):
+        # A cache folder that cannot be made (below a file): `auto` measures in Python and says
+        # why once; `--observer compiled` is a usage error naming the cache.
+        bad = {"PLATOON_BRIDGE_CACHE": str(Path(__file__).resolve() / "cache")}
+        out = tmpdir("observer-no-cache")
+        p = run_bridge("scenario", "--config", "ring", "--sumo-only", "--end", "20", "--out",
+                       str(out), env_extra=bad)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("the compiled observer is unavailable", p.stderr)
+        self.assertEqual(json.loads((out / "summary.json").read_text())["observer"], "python")
+        p = run_bridge("scenario", "--config", "ring", "--sumo-only", "--observer", "compiled",
+                       "--end", "20", "--out", str(out), env_extra=bad)
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn("--observer compiled: the cache", p.stderr)
+        p = run_bridge("scenario", "--config", "ring", "--sumo-only", "--end", "20", "--out",
+                       str(out))
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertEqual(json.loads((out / "summary.json").read_text())["observer"], "compiled")
+
     def test_collisions_and_teleports(self):
         s = self.same(crossings_grid("observer-crossings"), ["*"])
         self.assertGreater(s["collisions"], 0)
