@@ -309,11 +309,14 @@ def _bench_config(a) -> int:
         print(f"{r['run']:<44} {r['wall_s']:>7.2f} {r['x_sumo_program']:>6.2f}× "
               f"{r['x_sumo_in_python']:>6.2f}×{parts}")
     calls = rows[-1].get("sumo_calls_per_vehicle_step")
+    alone_calls = rows[3].get("sumo_calls_per_vehicle_step")
     print("× sumo: over the `sumo` program's wall time; × in Py: over SUMO stepping alone in this "
           "process (the bridge's backend, simulationStep only). Wall times include loading the "
           "network; the server's start is not counted. The split is seconds summed over the run"
-          + (f"; {calls:.2f} Python calls into SUMO per vehicle-step (counted in a "
-             f"{bench.COUNTED_STEPS_CONFIG}-step run of its own)." if calls else ".")
+          + (f"; Python calls into SUMO per vehicle-step: {calls:.2f} with the server driving, "
+             f"{alone_calls:.3f} with --sumo-only (each counted in a "
+             f"{bench.COUNTED_STEPS_CONFIG}-step run of its own)."
+             if calls is not None and alone_calls is not None else ".")
           + f" --sumo-only measured by the {rows[3].get('observer', 'python')} observer"
             f" (platoon_bridge/observe.py).")
     if a.out:

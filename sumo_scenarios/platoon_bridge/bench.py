@@ -250,13 +250,18 @@ def run_config(cfg: Path, end: float, vtypes: list[str], seed: int, session_fact
     for r in rows:
         r["x_sumo_program"] = r["wall_s"] / base if base else None
         r["x_sumo_in_python"] = r["wall_s"] / inproc if inproc else None
-    # Python calls into SUMO per vehicle-step, counted in a short run of its own (counting
-    # costs time: kept out of the timed ones).
-    with session_factory() as s:
-        counted = scenario.run(cfg, s, vtypes,
-                               min(end, COUNTED_STEPS_CONFIG * scenario.step_length(cfg)),
-                               use_traci=use_traci, seed=seed, record=False,
-                               log=lambda m: None, count_calls=True)
-    rows[-1]["sumo_calls_per_vehicle_step"] = (counted.sumo_calls / counted.vehicle_steps
-                                               if counted.vehicle_steps else None)
+    # Python calls into SUMO per vehicle-step of the two bridge runs, each counted in a short
+    # run of its own (counting costs time: kept out of the timed ones). The compiled observer's
+    # calls are C++ calls, not Python's: a --sumo-only run it measures makes a few per step.
+    short = min(end, COUNTED_STEPS_CONFIG * scenario.step_length(cfg))
+    for row, factory in ((rows[3], None), (rows[-1], session_factory)):
+        if factory is None:
+            counted = scenario.run(cfg, None, vtypes, short, use_traci=use_traci, seed=seed,
+                                   record=False, log=lambda m: None, count_calls=True)
+        else:
+            with factory() as s:
+                counted = scenario.run(cfg, s, vtypes, short, use_traci=use_traci, seed=seed,
+                                       record=False, log=lambda m: None, count_calls=True)
+        row["sumo_calls_per_vehicle_step"] = (counted.sumo_calls / counted.vehicle_steps
+                                              if counted.vehicle_steps else None)
     return rows

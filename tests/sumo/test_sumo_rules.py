@@ -320,7 +320,13 @@ class Compare(unittest.TestCase):
             self.assertLessEqual(parts, row["wall_s"])
         self.assertGreaterEqual(driven["sumo_calls_per_vehicle_step"], 2.0)
         self.assertLess(driven["sumo_calls_per_vehicle_step"], 12.0)
+        # The compiled observer reads the vehicles in C++: Python makes a few calls a step
+        # (the end test, the step), far below one per vehicle.
+        self.assertEqual(only["observer"], "compiled")
+        self.assertGreater(only["sumo_calls_per_vehicle_step"], 0.0)
+        self.assertLess(only["sumo_calls_per_vehicle_step"], 0.2)
         self.assertIn("× sumo", p.stdout)
+        self.assertIn("with --sumo-only", p.stdout)
 
 
 class Shares(unittest.TestCase):
