@@ -202,7 +202,9 @@ class Observer:
         if self.lib.obs_step(self.ptr) != 0:
             raise RuntimeError(self.lib.obs_error(self.ptr).decode(errors="replace"))
         text = self.lib.obs_take_events(self.ptr)
-        return [json.loads(line) for line in text.decode().splitlines()] if text else []
+        # (split at "\n" only: str.splitlines also splits at U+2028 and the like, which an id
+        # may hold unescaped inside a JSON string)
+        return [json.loads(line) for line in text.decode().split("\n") if line] if text else []
 
     def results(self) -> dict:
         return json.loads(self.lib.obs_results(self.ptr).decode())

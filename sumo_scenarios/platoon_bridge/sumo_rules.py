@@ -465,6 +465,19 @@ def _compiled_observer(observer: str, log, **kw):
         return None
 
 
+def _next_step(sumo, S, end: float) -> tuple[float, float, float] | None:
+    """SUMO's next step unless the run is over (no vehicle expected any more, or ``end``
+    reached): the ``perf_counter`` times at the start, before and after ``simulationStep``;
+    None when over."""
+    ts = time.perf_counter()
+    with sumo.guard("simulation"):
+        if S.getMinExpectedNumber() <= 0 or S.getTime() >= end - 1e-9:
+            return None
+    t_step = time.perf_counter()
+    sumo.step()
+    return ts, t_step, time.perf_counter()
+
+
 def _observe(sumo, res: ScenarioResult, obs, end: float, log, record: bool) -> ScenarioResult:
     """The run without a server, measured by the compiled observer: SUMO steps, and one call
     per step measures it (the same measures as the Python loop of :func:`_run`)."""
@@ -472,14 +485,8 @@ def _observe(sumo, res: ScenarioResult, obs, end: float, log, record: bool) -> S
     res.observer = "compiled"
     t0 = time.perf_counter()
     try:
-        while True:
-            ts = time.perf_counter()
-            with sumo.guard("simulation"):
-                if S.getMinExpectedNumber() <= 0 or S.getTime() >= end - 1e-9:
-                    break
-            t_step = time.perf_counter()
-            sumo.step()
-            t_read = time.perf_counter()
+        while (times := _next_step(sumo, S, end)) is not None:
+            ts, t_step, t_read = times
             res.steps += 1
             with sumo.guard("reading the simulation"):
                 events = obs.step()
@@ -630,9 +637,10 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
     if session is None and not sumo.use_traci and observer != "python":
-        obs = _compiled_observer(observer, log, record=record, ring=ring, per_edge=per_edge,
-                                 dt=dt, observed_types=sorted(observed), edges=edges,
-                                 edge_start=edge_start, ring_length=C)
+        with sumo.guard("starting the compiled observer"):
+            obs = _compiled_observer(observer, log, record=record, ring=ring, per_edge=per_edge,
+                                     dt=dt, observed_types=sorted(observed), edges=edges,
+                                     edge_start=edge_start, ring_length=C)
         if obs is not None:
             return _observe(sumo, res, obs, end, log, record)
     res.observer = "python"
@@ -653,14 +661,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         if driver.driving and tid in driven_types and vid not in ctrl:
             ctrl[vid] = None
 
-    while True:
-        ts = time.perf_counter()
-        with sumo.guard("simulation"):
-            if S.getMinExpectedNumber() <= 0 or S.getTime() >= end - 1e-9:
-                break
-        t_step = time.perf_counter()
-        sumo.step()
-        t_read = time.perf_counter()
+    while (times := _next_step(sumo, S, end)) is not None:
+        ts, t_step, t_read = times
         res.steps += 1
         with sumo.guard("reading the simulation"):
             now = S.getTime()
