@@ -5,8 +5,9 @@ SUMO keeps every rule it has: driven vehicles keep their vType (``--twin``: comm
 a vType whose car-following model is not a safe-speed bound run on a Krauss twin, see
 ``write_twins``) and their lane changing. Each simulation step the bridge reads what the model
 and the measures need once (libsumo: plain getters, :class:`_Getters`; TraCI: one variable
-subscription per vehicle) and sends every driven vehicle to the server (its carried state follows
-the vehicle through every step). Who drives the step:
+subscription per vehicle; a libsumo run without a server: the compiled observer of
+:mod:`platoon_bridge.observe`, one call per step) and sends every driven vehicle to the server
+(its carried state follows the vehicle through every step). Who drives the step:
 
 - **the model**, behind a leader within ``LOOKAHEAD`` m: the server's acceleration a is commanded
   as the next speed ``setSpeed(v + a·dt)`` under ``SPEED_MODE`` 27 (SUMO's safe speed, max accel,
@@ -636,6 +637,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     reach_m = interaction_range(ranges) if ranges else math.inf
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
+    if observer == "compiled" and (sumo.use_traci or session is not None):
+        raise UsageError("--observer compiled measures a libsumo run without a server only "
+                         "(not with --traci, not with a server driving)")
     if session is None and not sumo.use_traci and observer != "python":
         with sumo.guard("starting the compiled observer"):
             obs = _compiled_observer(observer, log, record=record, ring=ring, per_edge=per_edge,

@@ -178,6 +178,11 @@ class CompiledObserver(unittest.TestCase):
                        str(out))
         self.assertEqual(p.returncode, 0, p.stderr)
         self.assertEqual(json.loads((out / "summary.json").read_text())["observer"], "compiled")
+        # TraCI runs in another process: nothing to link against.
+        p = run_bridge("scenario", "--config", "ring", "--sumo-only", "--traci", "--observer",
+                       "compiled", "--end", "20", "--out", str(out))
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn("not with --traci", p.stderr)
 
     def test_collisions_and_teleports(self):
         s = self.same(crossings_grid("observer-crossings"), ["*"])
