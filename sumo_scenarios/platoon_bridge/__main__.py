@@ -196,7 +196,8 @@ def cmd_scenario(a) -> int:
                       drop_in=True) as s:
             res = scenario.run(cfg, s, vtypes, a.end, use_traci=a.traci, seed=a.seed,
                                on_server_loss=a.on_server_loss,
-                               leader_length_as=a.leader_length_as, twin=a.twin)
+                               leader_length_as=a.leader_length_as, twin=a.twin,
+                               observer=a.observer)
     summary = scenario.write_outputs(a.out, res)
     scenario.print_summary(summary)
     files = "summary.json" + (",timespace.png" if "file" in summary.get("timespace", {}) else "")
@@ -317,8 +318,9 @@ def _bench_config(a) -> int:
              f"{alone_calls:.3f} with --sumo-only (each counted in a "
              f"{bench.COUNTED_STEPS_CONFIG}-step run of its own)."
              if calls is not None and alone_calls is not None else ".")
-          + f" --sumo-only measured by the {rows[3].get('observer', 'python')} observer"
-            f" (platoon_bridge/observe.py).")
+          + f" The bridge's loop: {rows[3].get('observer', 'python')} with --sumo-only, "
+            f"{rows[-1].get('observer', 'python')} with the server driving "
+            f"(platoon_bridge/observe.py).")
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         from .output import write_atomically
@@ -370,11 +372,12 @@ def parser() -> argparse.ArgumentParser:
                    help="no server: every vehicle under SUMO's own model (the baseline, measured "
                         "alike on the vehicles of the marked vTypes)")
     s.add_argument("--observer", choices=("auto", "compiled", "python"), default="auto",
-                   help="with --sumo-only on libsumo: who measures the run. auto (default): "
-                        "compiled code (platoon_bridge/observe.cpp, built on first use with g++ "
-                        "against Debian's libsumo headers) where it can be built, else Python; "
-                        "compiled: that or an error; python: the reference loop (the same "
-                        "measures, slower). summary.json's `observer` says which ran")
+                   help="on libsumo: which loop reads SUMO, measures the run and (with a "
+                        "server) drives it. auto (default): compiled code "
+                        "(platoon_bridge/observe.cpp, built on first use with g++ against the "
+                        "libsumo headers) where it can be built, else Python; compiled: that or "
+                        "an error; python: the reference loop (the same results, slower). "
+                        "summary.json's `observer` says which ran")
     s.add_argument("--fail-on", metavar="CHECKS",
                    help="exit 1 when the run has any of these (comma-separated): collision, "
                         "speed-limit, red-light, emergency-braking, teleport, min-gap; or all")

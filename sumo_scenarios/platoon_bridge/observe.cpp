@@ -1,13 +1,15 @@
-// The measures of a `--sumo-only` run (SUMO drives every vehicle; the bridge only observes), in
-// compiled code over libsumo's C++ API, inside the Python process that runs the simulation.
+// The bridge's loop in compiled code over libsumo's C++ API, inside the Python process that
+// runs the simulation: the measures of every run and, where a server drives, who drives each
+// driven vehicle, the request's columns and the answer's application.
 //
-// Why: in Python the observer's per-vehicle reads and measures cost 1.3–2.7× SUMO alone on a
-// city network (issue 18 asks 1.5× at most); the same five reads in C++ cost a tenth of that.
-// What: exactly the measures of `sumo_rules._run` for a run without a server (the Python loop is
-// the reference; `tests/test_units.py` checks that both give the same summary), one call per
-// simulation step. How it meets the simulation: the module is linked against the `_libsumo`
-// extension that Python has already loaded (`observe.py` builds it), so its libsumo:: calls act
-// on the same simulation as the Python ones.
+// Why: in Python the per-vehicle reads, measures and decisions cost 1.3–2.7× SUMO alone on a
+// city network without a server and 5–6× with one (issue 18 asks 1.5× and 4× at most).
+// What: exactly `sumo_rules._run`'s loop (the Python loop is the reference;
+// `tests/sumo/test_sumo_rules.py` holds both to the same summary), one call per simulation step
+// (`obs_step`), then the request read in bulk and one call applying the answer (`obs_apply`).
+// How it meets the simulation: the module is linked against the `_libsumo` extension that Python
+// has already loaded (`observe.py` builds it), so its libsumo:: calls act on the same simulation
+// as the Python ones.
 //
 // Interface: plain C (ctypes). Strings in and out are UTF-8; lists of strings are NUL-separated.
 // Every libsumo exception is caught at the boundary: a call returns -1 and `obs_error` says why.
@@ -19,6 +21,7 @@
 #include <libsumo/Vehicle.h>
 #include <libsumo/VehicleType.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -40,11 +43,14 @@ struct Constants {
 
 struct LaneFacts {
     double length;
-    bool internal, controlled, merge;
+    bool internal, controlled, merge, beside;
 };
 
+// A vType's parameters (`_Types.get`: accel, decel, max(emergencyDecel, decel), minGap,
+// max(tau, 1e-3), length) and, when a server drives, how much lower SUMO's own speed must be
+// before SUMO drives (`yield_tolerance`).
 struct VType {
-    double decel, min_gap;
+    double accel, decel, edecel, min_gap, tau, length, yield_tol;
 };
 
 // What the observer keeps of one vehicle, from its departure on (Python's dicts `type_of`,
@@ -60,6 +66,20 @@ struct Vehicle {
     std::list<Vehicle*>::iterator in_watched;
     long long seen_at = -1;   // the step whose row `row` is
     size_t row = 0;
+    // Its speed this step and the step before, where it had one (Python's `speeds` and
+    // `prev_speeds`): `now_step` is the step of `now`.
+    double now = 0.0, prev = 0.0;
+    long long now_step = -1;
+    bool prev_valid = false;
+    // Driving (a server commands): `ctrl`, the proto id (IdMap: 0 = none), `with_stops`, the
+    // command made at step `cmd_step` (Python's `commanded`), `yielding` (with the model's
+    // speed and `yield_until`), and whether a command is in force (`driver.commanding`).
+    bool in_ctrl = false, with_stops = false, yielding = false, has_yield_until = false;
+    bool commanding = false;
+    std::list<Vehicle*>::iterator in_ctrl_list;
+    unsigned long long num = 0;
+    long long cmd_step = -1;
+    double cmd = 0.0, yield_speed = 0.0, yield_until = 0.0;
 };
 
 void json_string(std::string& out, const std::string& s) {
@@ -134,10 +154,57 @@ struct Observer {
         Vehicle* veh = nullptr;
         double v = 0.0, x = 0.0;
         std::string leader, lane, road;
-        double gap = 0.0, allowed = 0.0, pos = 0.0;
+        double gap = 0.0, allowed = 0.0, pos = 0.0, own = 0.0;
+        int signals = 0;
+        bool has_signals = false;
     };
     std::vector<Row> rows;
     size_t nrows = 0;
+
+    // --- Driving: a server commands the vehicles of the driven vTypes (sumo_rules._run's loop
+    // with a session; the constants are sumo_rules.py's).
+    struct Range {
+        double low, high, margin;
+    };
+    struct DriveConfig {
+        std::unordered_set<std::string> driven_types;
+        std::unordered_map<std::string, std::string> twins;   // vType → its bounding twin
+        std::unordered_map<std::string, bool> dawdles;       // vType → its model dawdles
+        bool default_dawdles = false;
+        std::unordered_map<std::string, double> steppings;   // vType → IDM stepping (sumo-idm)
+        bool send_steppings = false;
+        bool has_domain = false;
+        Range speed{}, delta_v{}, spacing{};
+        std::vector<std::pair<double, Range>> bands;         // the spacing's speed bands
+        double reach_m = INFINITY, no_leader_length = 0.0, leader_length_as = NAN;
+        double command_tolerance = 1e-6, yield_tolerance = 1e-3, yield_hold = 2.0;
+        double planning_margin = 10.0;
+        int speed_mode = 27;
+    } d;
+    bool driving_configured = false;   // obs_drive was called
+    bool driving = false;              // … and the server has not been lost
+    std::list<Vehicle*> ctrl;          // driven vehicles now in the network, in insertion order
+    std::vector<Vehicle*> commanded_vec, yielding_vec, commanding_vec;
+    unsigned long long next_num = 1;
+    std::vector<unsigned long long> ended;   // proto ids ended since the last request
+    std::unordered_map<std::string, std::pair<std::string, std::string>> internal_paths;
+    bool internal_paths_read = false;
+    // This step's request, one entry per driven vehicle (the order of `watched`).
+    std::vector<Vehicle*> req_veh;
+    std::vector<std::string> req_who;          // "" (the model) or the share SUMO drives
+    std::vector<unsigned long long> req_ids;
+    std::vector<unsigned char> req_has;
+    std::vector<double> req_cols[13];          // v lv s ll allowed accel decel edecel mingap tau ldecel laccel stepping
+    std::string req_names;                     // NUL-separated
+    // Share accounting: vType → counter name → count (scenario.SHARES, "share:input",
+    // "server_limited"); SUMO's changes in all and by vType; by size.
+    std::unordered_map<std::string, std::unordered_map<std::string, long long>> shares;
+    std::unordered_map<std::string, long long> sumo_changed, sumo_changed_by_size;
+    std::unordered_map<std::string, std::unordered_map<std::string, long long>> sumo_changed_by_vtype;
+    long long driven_vehicles = 0, driven_vehicle_steps = 0, max_driven = 0, commanded_steps = 0,
+              server_limited = 0, commanded_speed_violations = 0, commanded_brakings = 0,
+              overlaps = 0;
+    double driven_speed_sum = 0.0;
 
     // Results (the fields of ScenarioResult of the same names).
     long long steps_seen = 0, departed = 0, arrived = 0, teleports = 0, vehicle_steps = 0,
@@ -175,7 +242,17 @@ struct Observer {
     const VType& vtype(const std::string& tid) {
         auto it = vtypes.find(tid);
         if (it == vtypes.end()) {
-            VType p{libsumo::VehicleType::getDecel(tid), libsumo::VehicleType::getMinGap(tid)};
+            namespace T = libsumo;
+            const double decel = T::VehicleType::getDecel(tid);
+            VType p{T::VehicleType::getAccel(tid), decel,
+                    std::max(T::VehicleType::getEmergencyDecel(tid), decel),
+                    T::VehicleType::getMinGap(tid), std::max(T::VehicleType::getTau(tid), 1e-3),
+                    T::VehicleType::getLength(tid), d.yield_tolerance};
+            if (driving_configured && !d.twins.count(tid)) {
+                auto m = d.dawdles.find(tid);
+                if (m == d.dawdles.end() ? d.default_dawdles : m->second)
+                    p.yield_tol += T::VehicleType::getImperfection(tid) * p.accel * dt;
+            }
             it = vtypes.emplace(tid, p).first;
         }
         return it->second;
@@ -214,11 +291,17 @@ struct Observer {
         return false;
     }
 
+    // `_LaneInfo.beside`: a normal lane of an edge of two or more lanes.
+    static bool beside(const std::string& lane) {
+        const std::string edge = rpartition_head(lane);
+        return !edge.empty() && edge[0] != ':' && libsumo::Edge::getLaneNumber(edge) > 1;
+    }
+
     const LaneFacts& facts(const std::string& lane) {
         auto it = lane_facts.find(lane);
         if (it == lane_facts.end()) {
             LaneFacts f{libsumo::Lane::getLength(lane), !lane.empty() && lane[0] == ':',
-                        yields(lane) || links.count(lane) != 0, merge_zone(lane)};
+                        yields(lane) || links.count(lane) != 0, merge_zone(lane), beside(lane)};
             it = lane_facts.emplace(lane, f).first;
         }
         return it->second;
@@ -261,6 +344,10 @@ struct Observer {
             veh.watched = true;
             veh.in_watched = watched.insert(watched.end(), &veh);
         }
+        if (driving && d.driven_types.count(veh.type) && !veh.in_ctrl) {
+            veh.in_ctrl = true;
+            veh.in_ctrl_list = ctrl.insert(ctrl.end(), &veh);
+        }
     }
 
     void stop_watching(Vehicle& veh) {
@@ -270,8 +357,141 @@ struct Observer {
         }
     }
 
+    // Removes `veh` from ctrl; whether it was there (Python's `ctrl.pop(vid, 0) is None`).
+    bool leave_ctrl(Vehicle& veh) {
+        if (!veh.in_ctrl) return false;
+        ctrl.erase(veh.in_ctrl_list);
+        veh.in_ctrl = false;
+        return true;
+    }
+
+    // Python's `prev_speeds.get(vid)` at step `t`: the speed of the step before, if it had one.
+    static bool prev_speed(const Vehicle& v, long long t, double& out) {
+        if (v.now_step == t) {
+            out = v.prev;
+            return v.prev_valid;
+        }
+        if (v.now_step == t - 1) {
+            out = v.now;
+            return true;
+        }
+        return false;
+    }
+
+    void count_change(const std::string& tid, const char* cause) {
+        ++sumo_changed[cause];
+        ++sumo_changed_by_vtype[tid][cause];
+    }
+
+    // scenario.change_size_bin
+    static const char* size_bin(double diff) {
+        if (diff < 0.01) return "0-0.01_mps";
+        if (diff < 0.1) return "0.01-0.1_mps";
+        if (diff < 1.0) return "0.1-1_mps";
+        return "over_1_mps";
+    }
+
+    // `_stop_within`
+    bool stop_within(Vehicle& veh, const std::string& lane, double pos, double reach) {
+        const auto nxt = libsumo::Vehicle::getStops(veh.id, 1);
+        if (nxt.empty()) {
+            veh.with_stops = false;
+            return false;
+        }
+        if (libsumo::Vehicle::getStopState(veh.id) & 1) return true;   // isStopped
+        const auto& st = nxt[0];
+        if (st.lane == lane) return st.endPos - pos < reach;
+        const double dd = libsumo::Vehicle::getDrivingDistance(veh.id, rpartition_head(st.lane),
+                                                               st.endPos);
+        return 0.0 <= dd && dd < reach;
+    }
+
+    // `_LaneInfo._internal_paths`
+    void read_internal_paths() {
+        internal_paths_read = true;
+        for (const auto& lane : libsumo::Lane::getIDList()) {
+            if (!lane.empty() && lane[0] == ':') continue;
+            for (const auto& link : libsumo::Lane::getLinks(lane)) {
+                std::string cur = link.approachedInternal;
+                std::vector<std::string> seen;
+                while (!cur.empty() && cur[0] == ':' &&
+                       std::find(seen.begin(), seen.end(), cur) == seen.end()) {
+                    seen.push_back(cur);
+                    const auto nxt = libsumo::Lane::getLinks(cur);
+                    cur = nxt.empty() ? std::string() : nxt[0].approachedLane;
+                }
+                const std::string dst = rpartition_head(link.approachedLane);
+                for (const auto& c : seen) internal_paths.emplace(c, std::make_pair(lane, dst));
+            }
+        }
+    }
+
+    // `_LaneInfo.on_path`
+    bool on_path(const std::string& vid, const std::string& lane, const std::string& leader_lane) {
+        const auto route = libsumo::Vehicle::getRoute(vid);
+        const int idx = libsumo::Vehicle::getRouteIndex(vid);
+        auto in_ahead = [&](const std::string& e, int from) {
+            for (int i = std::max(0, from); i < static_cast<int>(route.size()); ++i)
+                if (route[i] == e) return true;
+            return false;
+        };
+        if (leader_lane.empty() || leader_lane[0] != ':')
+            return in_ahead(rpartition_head(leader_lane), idx);
+        if (!internal_paths_read) read_internal_paths();
+        auto it = internal_paths.find(leader_lane);
+        if (it == internal_paths.end()) return false;
+        const auto& [src, dst] = it->second;
+        return in_ahead(dst, idx) && (src == lane || in_ahead(rpartition_head(src), idx + 1));
+    }
+
+    // scenario.spacing_range_at
+    Range spacing_at(double v) const {
+        const auto& b = d.bands;
+        if (b.empty()) return d.spacing;
+        if (v <= b.front().first) return b.front().second;
+        if (v >= b.back().first) return b.back().second;
+        size_t k = 0;
+        while (k < b.size() && b[k].first <= v) ++k;   // bisect_right
+        const auto& [ca, a] = b[k - 1];
+        const auto& [cb, c] = b[k];
+        const double t = (v - ca) / (cb - ca);
+        return Range{a.low + t * (c.low - a.low), a.high + t * (c.high - a.high),
+                     a.margin + t * (c.margin - a.margin)};
+    }
+
+    // scenario.limiting_input
+    const char* limiting_input(double v, double lv, double sp) const {
+        const char* names[3] = {"speed", "delta_v", "spacing"};
+        const double xs[3] = {v, lv - v, sp};
+        const Range rs[3] = {d.speed, d.delta_v, spacing_at(v)};
+        const char* best = names[0];
+        double best_w = 2.0;
+        for (int i = 0; i < 3; ++i) {
+            const double x = xs[i];
+            const Range& r = rs[i];
+            const double out = x < r.low ? r.low - x : x > r.high ? x - r.high : 0.0;
+            const double w = out <= 0.0 ? 1.0
+                             : r.margin > 0.0 ? std::max(0.0, 1.0 - out / r.margin)
+                                              : 0.0;
+            if (w < best_w) {
+                best = names[i];
+                best_w = w;
+            }
+        }
+        return best;
+    }
+
+    void hand_back(Vehicle& veh) {
+        if (!veh.commanding) return;
+        libsumo::Vehicle::setSpeed(veh.id, -1);
+        libsumo::Vehicle::setSpeedMode(veh.id, 31);
+        if (d.twins.count(veh.type)) libsumo::Vehicle::setType(veh.id, veh.type);
+        veh.commanding = false;
+    }
+
     void step() {
         ++steps_seen;
+        const long long t = steps_seen;
         const double now = libsumo::Simulation::getTime();
         for (const auto& vid : libsumo::Simulation::getDepartedIDList()) {
             ++departed;
@@ -287,6 +507,8 @@ struct Observer {
             }
             if (observed_types.count(veh.type)) veh.observed = true;
             start_watching(veh);
+            if (veh.in_ctrl && !libsumo::Vehicle::getStops(vid, 1).empty()) veh.with_stops = true;
+            if (veh.in_ctrl) ++driven_vehicles;
         }
         std::vector<std::string> gone = libsumo::Simulation::getArrivedIDList();
         for (auto& vid : libsumo::Simulation::getStartingTeleportIDList()) gone.push_back(vid);
@@ -296,12 +518,24 @@ struct Observer {
             Vehicle* veh = find(vid);
             if (veh == nullptr) continue;
             veh->has_last_speed = veh->has_last_lane = veh->has_edge_of = false;
+            veh->cmd_step = -1;
+            veh->yielding = false;
+            veh->has_yield_until = false;
+            veh->with_stops = false;
             stop_watching(*veh);
+            if (leave_ctrl(*veh) && veh->num != 0) {
+                ended.push_back(veh->num);
+                veh->num = 0;
+            }
         }
         std::unordered_set<std::string> teleported;
         for (const auto& vid : libsumo::Simulation::getEndingTeleportIDList()) {
             teleported.insert(vid);
-            if (Vehicle* veh = find(vid)) start_watching(*veh);
+            if (Vehicle* veh = find(vid)) {
+                start_watching(*veh);
+                if (veh->in_ctrl && !libsumo::Vehicle::getStops(vid, 1).empty())
+                    veh->with_stops = true;
+            }
         }
         for (const auto& c : libsumo::Simulation::getCollisions()) {
             std::string key = c.collider + '\0' + c.victim;
@@ -349,10 +583,11 @@ struct Observer {
                 veh->type = libsumo::Vehicle::getTypeID(vid);
             }
             Row& r = rows[nrows];
-            veh->seen_at = steps_seen;
+            veh->seen_at = t;
             veh->row = nrows++;
             r.veh = veh;
             r.v = libsumo::Vehicle::getSpeed(vid);
+            r.has_signals = false;
             if (veh->observed) {
                 auto lead = libsumo::Vehicle::getLeader(vid, k.lookahead);
                 r.leader = std::move(lead.first);
@@ -360,6 +595,13 @@ struct Observer {
                 r.allowed = libsumo::Vehicle::getAllowedSpeed(vid);
                 r.lane = libsumo::Vehicle::getLaneID(vid);
                 r.pos = libsumo::Vehicle::getLanePosition(vid);
+                if (driving_configured) {
+                    r.own = libsumo::Vehicle::getSpeedWithoutTraCI(vid);
+                    if (facts(r.lane).beside) {
+                        r.signals = libsumo::Vehicle::getSignals(vid);
+                        r.has_signals = true;
+                    }
+                }
             } else if (!per_edge) {
                 r.road = libsumo::Vehicle::getRoadID(vid);
             }
@@ -374,6 +616,10 @@ struct Observer {
             Vehicle& veh = *r.veh;
             const double v = r.v;
             if (v < 0.0) continue;   // teleporting: SUMO answers an invalid value
+            veh.prev_valid = veh.now_step == t - 1;
+            veh.prev = veh.now;
+            veh.now = v;
+            veh.now_step = t;
             ++nv;
             vsum += v;
             ++vehicle_steps;
@@ -406,31 +652,43 @@ struct Observer {
             speed_std_sum += std::sqrt(sq / static_cast<double>(nv));
             ++speed_std_steps;
         }
+        const bool drive_now = driving_configured ? account_commands(now) : false;
+        std::unordered_set<const Vehicle*> cooperating;
+        if (drive_now) find_cooperating(cooperating);
+        req_veh.clear();
+        req_who.clear();
+        req_ids.clear();
+        req_has.clear();
+        for (auto& c : req_cols) c.clear();
+        req_names.clear();
         for (Vehicle* vp : watched) {
             Vehicle& veh = *vp;
-            if (veh.seen_at != steps_seen) continue;
+            if (veh.seen_at != t) continue;
             const Row& r = rows[veh.row];
             if (r.v < 0.0 || !veh.observed) continue;
             const std::string& vid = veh.id;
             const double v = r.v;
             const VType& p = vtype(veh.type);
+            const bool last_cmd = veh.cmd_step == t - 1;
             // measure_step
             ++observed_steps;
             const double over = v - r.allowed;
             if (over > k.speed_tolerance && !teleported.count(vid)) {
                 ++speed_violations;
+                if (last_cmd) ++commanded_speed_violations;
                 if (over > max_over_allowed + 0.5 || speed_violations == 1)
                     log("speed above the allowed speed at t=" + fmt_g(now) + " s: " + vid + " " +
                         fmt_2f(v) + " m/s > " + fmt_2f(r.allowed) + " m/s on " + r.lane);
                 if (over > max_over_allowed) max_over_allowed = over;
             }
             if (veh.has_last_speed && veh.last_speed > v) {
-                const double d = (veh.last_speed - v) / dt;
-                if (d > max_decel) max_decel = d;
-                if (d > p.decel + 1e-6) {
+                const double dd = (veh.last_speed - v) / dt;
+                if (dd > max_decel) max_decel = dd;
+                if (dd > p.decel + 1e-6) {
                     ++emergency_brakings;
+                    if (last_cmd) ++commanded_brakings;
                     if (emergency_brakings <= k.logged_events)
-                        log("emergency braking at t=" + fmt_g(now) + " s: " + vid + " " + fmt_2f(d) +
+                        log("emergency braking at t=" + fmt_g(now) + " s: " + vid + " " + fmt_2f(dd) +
                             " m/s² > decel " + fmt_g(p.decel) + " m/s² on " + r.lane +
                             (emergency_brakings == k.logged_events
                                  ? " (further ones are counted in summary.json)"
@@ -458,19 +716,19 @@ struct Observer {
             veh.has_last_lane = true;
             // SUMO answers some junction foes with a gap of -DBL_MAX: no usable leader.
             const bool has = !r.leader.empty() && r.gap > -1e6;
+            const Vehicle* lveh = has ? find(r.leader) : nullptr;
+            // The leader's lane: read this step where it is observed, else asked.
+            auto leader_lane = [&]() -> std::string {
+                return lveh && lveh->seen_at == t && lveh->observed
+                           ? rows[lveh->row].lane
+                           : libsumo::Vehicle::getLaneID(r.leader);
+            };
             if (has) {
                 const double bumper = r.gap + p.min_gap;
                 if (bumper < min_gap) {
-                    bool counts = bumper >= p.min_gap;
-                    if (!counts) {
-                        // Behind a leader on this very lane only (getLeader also answers
-                        // vehicles merging from another path).
-                        const Vehicle* l = find(r.leader);
-                        counts = (l && l->seen_at == steps_seen && l->observed
-                                      ? rows[l->row].lane
-                                      : libsumo::Vehicle::getLaneID(r.leader)) == r.lane;
-                    }
-                    if (counts) min_gap = bumper;
+                    // Below minGap only behind a leader on this very lane (getLeader also
+                    // answers vehicles merging from another path).
+                    if (bumper >= p.min_gap || leader_lane() == r.lane) min_gap = bumper;
                 }
             }
             const LaneFacts& f = facts(r.lane);
@@ -480,7 +738,236 @@ struct Observer {
                 ++free_steps;
                 free_speed_sum += v;
             }
+            if (!drive_now || !veh.in_ctrl) continue;
+            double lv, sp, ll, ldecel, la;
+            if (has) {
+                std::string ltid = lveh ? lveh->type : libsumo::Vehicle::getTypeID(r.leader);
+                const VType& lp = vtype(ltid);
+                ldecel = lp.decel;
+                ll = std::isnan(d.leader_length_as) ? lp.length : d.leader_length_as;
+                sp = r.gap + p.min_gap + ll;
+                if (sp < 0.0) {
+                    ++overlaps;
+                    sp = 0.0;
+                }
+                lv = lveh && lveh->now_step == t ? lveh->now : libsumo::Vehicle::getSpeed(r.leader);
+                // A leader braking harder than its decel right now may go on doing so.
+                double lprev = 0.0;
+                la = lveh && prev_speed(*lveh, t, lprev) ? (lv - lprev) / dt : 0.0;
+                if (-la > ldecel) ldecel = -la;
+            } else {
+                lv = v;
+                sp = 0.0;
+                ll = d.no_leader_length;
+                ldecel = p.decel;
+                la = 0.0;
+            }
+            // Who drives this step (`_run`'s rules, in its order).
+            const double vmax = v + p.accel * dt;
+            const double reach = vmax * (dt + p.tau) + vmax * vmax / (2.0 * p.decel) + d.planning_margin;
+            const char* who = "";
+            if (f.merge) {
+                who = "approach";
+            } else if (veh.with_stops && stop_within(veh, r.lane, r.pos, reach)) {
+                who = "approach";
+            } else if (!has) {
+                who = "free_road";
+            } else if (cooperating.count(&veh)) {
+                who = "approach";
+            } else if (f.internal || to_end < reach) {
+                who = "approach";
+            } else {
+                const std::string ll_lane = leader_lane();
+                if (ll_lane != r.lane && !on_path(vid, r.lane, ll_lane)) who = "approach";
+            }
+            req_who.emplace_back(who);
+            if (veh.num == 0) veh.num = next_num++;
+            req_veh.push_back(&veh);
+            req_ids.push_back(veh.num);
+            req_has.push_back(has ? 1 : 0);
+            const double cols[13] = {v, lv, sp, ll, std::max(r.allowed, 1e-3), p.accel, p.decel,
+                                     p.edecel, p.min_gap, p.tau, ldecel, la, stepping(veh.type)};
+            for (int c = 0; c < 13; ++c) req_cols[c].push_back(cols[c]);
+            req_names += vid;
+            req_names += '\0';
+            driven_speed_sum += v;
         }
+        driven_vehicle_steps += static_cast<long long>(req_veh.size());
+        max_driven = std::max(max_driven, static_cast<long long>(req_veh.size()));
+    }
+
+    double stepping(const std::string& tid) const {
+        auto it = d.steppings.find(tid);
+        return it == d.steppings.end() ? 0.25 : it->second;
+    }
+
+    // What SUMO did to last step's commands (`_run`: the changes by cause and size, the yield
+    // rule), then the yielding vehicles the model drives again; whether the server drives now.
+    bool account_commands(double now) {
+        const long long t = steps_seen;
+        long long made = 0;
+        for (Vehicle* vp : commanded_vec) {
+            Vehicle& veh = *vp;
+            if (veh.cmd_step != t - 1) continue;   // gone since (Python pops it)
+            ++made;
+            if (veh.now_step != t) continue;        // no speed this step
+            const double v = veh.now;
+            const double cmd = veh.cmd;
+            if (std::fabs(v - cmd) > d.command_tolerance) {
+                count_change(veh.type, v < cmd ? "slower" : "faster");
+                ++sumo_changed_by_size[size_bin(std::fabs(v - cmd))];
+            }
+            const Row& r = rows[veh.row];
+            const double own = veh.observed ? r.own : v;
+            if (0.0 <= own && own < v - vtype(veh.type).yield_tol) {
+                if (!veh.yielding) yielding_vec.push_back(&veh);
+                veh.yielding = true;
+                veh.yield_speed = cmd;
+                veh.yield_until = now + d.yield_hold;
+                veh.has_yield_until = true;
+            }
+        }
+        std::vector<Vehicle*> still;
+        for (Vehicle* vp : yielding_vec) {
+            Vehicle& veh = *vp;
+            if (!veh.yielding) continue;
+            if (veh.cmd_step != t - 1) {   // not commanded last step
+                const bool has_speed = veh.now_step == t;
+                const double until = veh.has_yield_until ? veh.yield_until : 0.0;
+                if (!has_speed || (veh.yield_speed < veh.now - d.yield_tolerance &&
+                                   now >= until - 1e-9)) {
+                    veh.yielding = false;   // the model is the slower one again: it commands
+                    continue;
+                }
+            }
+            still.push_back(&veh);
+        }
+        yielding_vec.swap(still);
+        commanded_steps += made;
+        return !ctrl.empty() && driving;
+    }
+
+    // The vehicles SUMO's lane changer asks to make room: the nearest follower, on the target
+    // lane, of each vehicle that blinks (`_run`).
+    void find_cooperating(std::unordered_set<const Vehicle*>& out) {
+        const long long t = steps_seen;
+        std::unordered_map<std::string, std::vector<double>> targets;
+        for (Vehicle* vp : watched) {
+            if (vp->seen_at != t) continue;
+            const Row& r = rows[vp->row];
+            if (!r.has_signals || !(r.signals & 3)) continue;   // bit 0 right, bit 1 left
+            auto p = r.lane.rfind('_');
+            if (p == std::string::npos) continue;
+            const int idx = std::stoi(r.lane.substr(p + 1));
+            const int to = (r.signals & 1) ? idx - 1 : idx + 1;
+            if (to >= 0) targets[r.lane.substr(0, p) + "_" + std::to_string(to)].push_back(r.pos);
+        }
+        if (targets.empty()) return;
+        std::unordered_map<std::string, std::vector<std::pair<double, const Vehicle*>>> on;
+        for (Vehicle* vp : watched) {
+            if (vp->seen_at != t) continue;
+            const Row& r = rows[vp->row];
+            if (targets.count(r.lane)) on[r.lane].emplace_back(r.pos, vp);
+        }
+        for (const auto& [lane, where] : targets) {
+            auto it = on.find(lane);
+            if (it == on.end()) continue;
+            auto& behind = it->second;
+            // Python sorts (pos, vid) tuples: ties in position by id.
+            std::sort(behind.begin(), behind.end(), [](const auto& a, const auto& b) {
+                return a.first != b.first ? a.first < b.first : a.second->id < b.second->id;
+            });
+            for (double x : where) {
+                // bisect_right(behind, (x, "\uffff")) - 1: the last one at or behind x.
+                auto ub = std::upper_bound(behind.begin(), behind.end(), x,
+                                           [](double val, const auto& e) { return val < e.first; });
+                if (ub != behind.begin()) out.insert(std::prev(ub)->second);
+            }
+        }
+    }
+
+    // The server's answer for this step's request (`_run`'s applying loop).
+    void apply(const double* acc, const double* weight, const unsigned char* limited) {
+        const long long t = steps_seen;
+        commanded_vec.clear();
+        for (size_t i = 0; i < req_veh.size(); ++i) {
+            Vehicle& veh = *req_veh[i];
+            const double v = req_cols[0][i], lv = req_cols[1][i];
+            const double w = weight ? weight[i] : 1.0;
+            const std::string& sumo_drives = req_who[i];
+            std::string share = !sumo_drives.empty() ? sumo_drives
+                                : w >= 1.0           ? "learned"
+                                : w <= 0.0           ? "out_of_domain"
+                                                     : "blended";
+            // The spacing the model sees: every leader as a car of the model's reference
+            // length at its true bumper gap.
+            const double sp = req_cols[2][i] - req_cols[3][i] + d.no_leader_length;
+            if (share == "out_of_domain" && sp > d.reach_m) share = "free_road";
+            auto& counts = shares[veh.type];
+            for (const char* s0 : {"learned", "blended", "out_of_domain", "free_road", "approach"})
+                counts.try_emplace(s0, 0);
+            ++counts[share];
+            if (d.has_domain && (share == "blended" || share == "out_of_domain"))
+                ++counts[share + ":" + limiting_input(v, lv, sp)];
+            if (!sumo_drives.empty()) {
+                veh.yielding = false;
+                hand_back(veh);
+                continue;
+            }
+            if (limited[i]) {
+                ++server_limited;
+                ++counts["server_limited"];
+            }
+            const double nv = std::max(0.0, v + acc[i] * dt);
+            if (veh.yielding) {
+                // SUMO's own (lane-change) speed is the lower: it drives this step.
+                veh.yield_speed = nv;
+                count_change(veh.type, "yield");
+                ++commanded_steps;
+                hand_back(veh);
+                continue;
+            }
+            if (!veh.commanding) {
+                libsumo::Vehicle::setSpeedMode(veh.id, d.speed_mode);
+                auto tw = d.twins.find(veh.type);
+                if (tw != d.twins.end()) libsumo::Vehicle::setType(veh.id, tw->second);
+            }
+            libsumo::Vehicle::setSpeed(veh.id, nv);
+            if (!veh.commanding) commanding_vec.push_back(&veh);
+            veh.commanding = true;
+            veh.cmd = nv;
+            veh.cmd_step = t;
+            commanded_vec.push_back(&veh);
+        }
+        // `for name in set(driver.commanding) - ctrl.keys(): discard`
+        std::vector<Vehicle*> keep;
+        for (Vehicle* vp : commanding_vec) {
+            if (!vp->commanding) continue;
+            if (!vp->in_ctrl) {
+                vp->commanding = false;
+                continue;
+            }
+            keep.push_back(vp);
+        }
+        commanding_vec.swap(keep);
+        ended.clear();
+    }
+
+    // The server is lost (`on_server_loss="sumo"`): Python has handed every driven vehicle back
+    // (speed -1, speed mode 31); twins get their vType back, and nothing is driven from now on.
+    void lost() {
+        for (Vehicle* vp : ctrl) {
+            if (d.twins.count(vp->type)) libsumo::Vehicle::setType(vp->id, vp->type);
+            vp->in_ctrl = false;
+        }
+        ctrl.clear();
+        for (Vehicle* vp : commanded_vec) vp->cmd_step = -1;
+        commanded_vec.clear();
+        for (Vehicle* vp : yielding_vec) vp->yielding = false;
+        yielding_vec.clear();
+        for (Vehicle* vp : commanding_vec) vp->commanding = false;
+        commanding_vec.clear();
+        driving = false;
     }
 
     std::string results() const {
@@ -513,6 +1000,51 @@ struct Observer {
         cnt("emergency_brakings", emergency_brakings);
         cnt("free_steps", free_steps);
         cnt("speed_std_steps", speed_std_steps);
+        num("driven_speed_sum", driven_speed_sum);
+        cnt("driven_vehicles", driven_vehicles);
+        cnt("driven_vehicle_steps", driven_vehicle_steps);
+        cnt("max_driven", max_driven);
+        cnt("commanded_steps", commanded_steps);
+        cnt("server_limited", server_limited);
+        cnt("commanded_speed_violations", commanded_speed_violations);
+        cnt("commanded_brakings", commanded_brakings);
+        cnt("overlaps", overlaps);
+        using Counts = std::unordered_map<std::string, long long>;
+        auto object = [](std::string& o, const Counts& m) {
+            o += '{';
+            bool first = true;
+            for (const auto& [key, n] : m) {
+                if (!first) o += ',';
+                first = false;
+                json_string(o, key);
+                o += ':' + std::to_string(n);
+            }
+            o += '}';
+        };
+        auto counts = [&](const char* name, const Counts& m) {
+            out += ",\"";
+            out += name;
+            out += "\":";
+            object(out, m);
+        };
+        auto nested = [&](const char* name, const std::unordered_map<std::string, Counts>& m) {
+            out += ",\"";
+            out += name;
+            out += "\":{";
+            bool first = true;
+            for (const auto& [key, inner] : m) {
+                if (!first) out += ',';
+                first = false;
+                json_string(out, key);
+                out += ':';
+                object(out, inner);
+            }
+            out += '}';
+        };
+        counts("sumo_changed", sumo_changed);
+        counts("sumo_changed_by_size", sumo_changed_by_size);
+        nested("sumo_changed_by_vtype", sumo_changed_by_vtype);
+        nested("shares", shares);
         out += ",\"edge_entries\":[";
         for (size_t i = 0; i < edge_order.size(); ++i) {
             if (i) out += ',';
@@ -633,6 +1165,95 @@ long long obs_sample_count(void* p) {
 void obs_samples(void* p, double* out) {
     const auto& s = static_cast<Observer*>(p)->samples;
     for (size_t i = 0; i < s.size(); ++i) out[i] = s[i];
+}
+
+// Driving: the server commands the vehicles of `driven` (NUL-separated vTypes). `twins`:
+// NUL-separated pairs vType, twin; `dawdling`: NUL-separated pairs vType, "1"/"0" (its model
+// dawdles); `steppings`: NUL-separated pairs vType, IDM stepping s (send_steppings: the column
+// is sent); `domain`: speed, Δv, spacing (low, high, margin each) then the bands' (speed, low,
+// high, margin), `nbands` of them (has_domain 0: none); `params`: reach_m, no_leader_length,
+// leader_length_as (NaN: none), command_tolerance, yield_tolerance, yield_hold, planning_margin.
+int obs_drive(void* p, const char* driven, long long driven_len, const char* twins,
+              long long twins_len, const char* dawdling, long long dawdling_len,
+              int default_dawdles, const char* steppings, long long steppings_len,
+              int send_steppings, int has_domain, const double* domain, int nbands,
+              const double* params, int speed_mode) {
+    auto* o = static_cast<Observer*>(p);
+    return guarded(o, [&] {
+        auto& d = o->d;
+        for (auto& t : split_nul(driven, driven_len)) d.driven_types.insert(t);
+        auto tw = split_nul(twins, twins_len);
+        for (size_t i = 0; i + 1 < tw.size(); i += 2) d.twins[tw[i]] = tw[i + 1];
+        auto dw = split_nul(dawdling, dawdling_len);
+        for (size_t i = 0; i + 1 < dw.size(); i += 2) d.dawdles[dw[i]] = dw[i + 1] == "1";
+        d.default_dawdles = default_dawdles != 0;
+        auto st = split_nul(steppings, steppings_len);
+        for (size_t i = 0; i + 1 < st.size(); i += 2) d.steppings[st[i]] = std::stod(st[i + 1]);
+        d.send_steppings = send_steppings != 0;
+        d.has_domain = has_domain != 0;
+        if (d.has_domain) {
+            d.speed = {domain[0], domain[1], domain[2]};
+            d.delta_v = {domain[3], domain[4], domain[5]};
+            d.spacing = {domain[6], domain[7], domain[8]};
+            for (int b = 0; b < nbands; ++b) {
+                const double* x = domain + 9 + 4 * b;
+                d.bands.emplace_back(x[0], Observer::Range{x[1], x[2], x[3]});
+            }
+        }
+        d.reach_m = params[0];
+        d.no_leader_length = params[1];
+        d.leader_length_as = params[2];
+        d.command_tolerance = params[3];
+        d.yield_tolerance = params[4];
+        d.yield_hold = params[5];
+        d.planning_margin = params[6];
+        d.speed_mode = speed_mode;
+        o->driving_configured = true;
+        o->driving = true;
+    });
+}
+
+// This step's request (after obs_step): its size; the columns by index (0 v, 1 lv, 2 s, 3 ll,
+// 4 allowed, 5 accel, 6 decel, 7 edecel, 8 min gap, 9 tau, 10 leader decel, 11 leader accel,
+// 12 IDM stepping), the proto ids, has_leader, the SUMO ids (NUL-separated), the ended ids.
+long long obs_req_size(void* p) { return static_cast<long long>(static_cast<Observer*>(p)->req_veh.size()); }
+const double* obs_req_col(void* p, int k) { return static_cast<Observer*>(p)->req_cols[k].data(); }
+const unsigned long long* obs_req_ids(void* p) { return static_cast<Observer*>(p)->req_ids.data(); }
+const unsigned char* obs_req_has(void* p) { return static_cast<Observer*>(p)->req_has.data(); }
+const char* obs_req_names(void* p, long long* len) {
+    auto* o = static_cast<Observer*>(p);
+    *len = static_cast<long long>(o->req_names.size());
+    return o->req_names.data();
+}
+long long obs_ended_size(void* p) { return static_cast<long long>(static_cast<Observer*>(p)->ended.size()); }
+const unsigned long long* obs_ended(void* p) { return static_cast<Observer*>(p)->ended.data(); }
+// Whether the server drives this step (driven vehicles in the network, the server not lost).
+int obs_drive_now(void* p) {
+    auto* o = static_cast<Observer*>(p);
+    return o->driving && !o->ctrl.empty() ? 1 : 0;
+}
+
+// The server's answer to this step's request, applied (`weight` may be null: all 1).
+int obs_apply(void* p, const double* acc, const double* weight, const unsigned char* limited) {
+    auto* o = static_cast<Observer*>(p);
+    return guarded(o, [&] { o->apply(acc, weight, limited); });
+}
+
+// The driven vehicles now in the network (NUL-separated), for handing them back.
+const char* obs_ctrl_names(void* p, long long* len) {
+    auto* o = static_cast<Observer*>(p);
+    returned.clear();
+    for (const Vehicle* v : o->ctrl) {
+        returned += v->id;
+        returned += '\0';
+    }
+    *len = static_cast<long long>(returned.size());
+    return returned.data();
+}
+
+int obs_lost(void* p) {
+    auto* o = static_cast<Observer*>(p);
+    return guarded(o, [&] { o->lost(); });
 }
 
 // Whether `vid` is a vehicle of an observed vType now in the network.

@@ -1,22 +1,21 @@
-"""The compiled observer of a ``--sumo-only`` run (``observe.cpp``): the same measures as the
-Python loop of :func:`platoon_bridge.sumo_rules._run`, one call per simulation step.
-
-Where it is used: libsumo runs without a server (``scenario --sumo-only``, ``compare``'s and the
-null test's SUMO-alone side, ``bench``). Everything else — a server driving, ``--traci`` — runs
-the Python loop, which stays the reference: ``tests/test_units.py`` checks that both give the
-same summary on shipped scenarios.
+"""The bridge's loop in compiled code (``observe.cpp``): for a libsumo run, one call per
+simulation step reads SUMO, measures the step and — with a server driving — decides who drives
+each driven vehicle and builds the request; a second call applies the server's answer. The same
+as the Python loop of :func:`platoon_bridge.sumo_rules._run`, which stays the reference
+(``--traci``, ``--observer python``): ``tests/sumo/test_sumo_rules.py`` (``CompiledObserver``)
+holds both to the same summary, SUMO alone and with a server driving.
 
 The module is compiled on first use with the C++ compiler (``$CXX``, else ``g++``) against
 the libsumo headers of the SUMO that runs (Debian's ``/usr/include/libsumo``, package
-``sumo``; see :func:`_include_dir`) and linked against the ``_libsumo`` extension module Python has loaded, so its
-libsumo calls act on the same simulation. The shared object is cached under
+``sumo``; see :func:`_include_dir`) and linked against the ``_libsumo`` extension module Python
+has loaded, so its libsumo calls act on the same simulation. The shared object is cached under
 ``$PLATOON_BRIDGE_CACHE`` (default ``$XDG_CACHE_HOME/platoon-bridge``, else
 ``~/.cache/platoon-bridge``), keyed by the SHA-256 of the source and of the ``_libsumo``
 module's path, size and modification time and the headers' folder: a new SUMO or a changed
 source builds anew (the SUMO image builds it at image build time: no compiler at run time).
 PyPI's SUMO (``eclipse-sumo`` and ``libsumo`` of one version) works too, with the headers
 ``eclipse-sumo`` carries.
-Without a compiler or the headers the Python loop runs, and the summary says which observer ran
+Without a compiler or the headers the Python loop runs, and the summary says which loop ran
 (``observer``) and why.
 """
 
@@ -25,6 +24,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -167,6 +167,32 @@ def load() -> ctypes.CDLL:
     lib.obs_samples.argtypes = [c_void_p, ctypes.POINTER(c_double)]
     lib.obs_watched.restype = c_int
     lib.obs_watched.argtypes = [c_void_p, c_char_p]
+    P = ctypes.POINTER
+    lib.obs_drive.restype = c_int
+    lib.obs_drive.argtypes = [c_void_p, c_char_p, c_ll, c_char_p, c_ll, c_char_p, c_ll, c_int,
+                              c_char_p, c_ll, c_int, c_int, P(c_double), c_int, P(c_double),
+                              c_int]
+    lib.obs_req_size.restype = c_ll
+    lib.obs_req_size.argtypes = [c_void_p]
+    lib.obs_req_col.restype = P(c_double)
+    lib.obs_req_col.argtypes = [c_void_p, c_int]
+    lib.obs_req_ids.restype = P(ctypes.c_ulonglong)
+    lib.obs_req_ids.argtypes = [c_void_p]
+    lib.obs_req_has.restype = P(ctypes.c_ubyte)
+    lib.obs_req_has.argtypes = [c_void_p]
+    for name in ("obs_req_names", "obs_ctrl_names"):
+        getattr(lib, name).restype = P(ctypes.c_char)
+        getattr(lib, name).argtypes = [c_void_p, P(c_ll)]
+    lib.obs_ended_size.restype = c_ll
+    lib.obs_ended_size.argtypes = [c_void_p]
+    lib.obs_ended.restype = P(ctypes.c_ulonglong)
+    lib.obs_ended.argtypes = [c_void_p]
+    lib.obs_drive_now.restype = c_int
+    lib.obs_drive_now.argtypes = [c_void_p]
+    lib.obs_apply.restype = c_int
+    lib.obs_apply.argtypes = [c_void_p, P(c_double), P(c_double), P(ctypes.c_ubyte)]
+    lib.obs_lost.restype = c_int
+    lib.obs_lost.argtypes = [c_void_p]
     _LIB = lib
     return lib
 
@@ -177,7 +203,8 @@ def _nul(names) -> tuple[bytes, int]:
 
 
 class Observer:
-    """One run's compiled observer (see ``observe.cpp`` for what it measures)."""
+    """One run's compiled loop (see ``observe.cpp``): measures, and drives after
+    :meth:`drive`."""
 
     def __init__(self, *, record: bool, ring: bool, per_edge: bool, dt: float, observed_types,
                  edges, edge_start: dict[str, float], ring_length: float, constants: dict):
@@ -223,6 +250,79 @@ class Observer:
             it = iter(buf)
             return list(zip(it, it, it))
         return np.frombuffer(buf, dtype=np.float64).reshape(n, 3)
+
+    # --- driving (a server commands the vehicles of the driven vTypes; sumo_rules._drive)
+
+    # The request's columns in obs_req_col's order, by the names sumo_rules gives them.
+    COLUMNS = ("v", "lv", "s", "ll", "allowed", "accel", "decel", "edecel", "mingap", "tau",
+               "ldecel", "laccel", "stepping")
+
+    def drive(self, *, driven, twins: dict, dawdling: dict, default_dawdles: bool,
+              steppings: dict | None, ranges: dict | None, reach_m: float,
+              no_leader_length: float, leader_length_as: float | None, command_tolerance: float,
+              yield_tolerance: float, yield_hold: float, planning_margin: float,
+              speed_mode: int) -> None:
+        """From now on the vehicles of ``driven`` are driven (see ``Observer::step``)."""
+        c_double = ctypes.c_double
+        drv, drv_len = _nul(driven)
+        tw, tw_len = _nul([x for kv in twins.items() for x in kv])
+        dw, dw_len = _nul([x for t, d in dawdling.items() for x in (t, "1" if d else "0")])
+        st, st_len = _nul([x for t, v in (steppings or {}).items() for x in (t, repr(float(v)))])
+        dom = []
+        bands = []
+        if ranges is not None:
+            for name in ("speed", "delta_v", "spacing"):
+                dom.extend(ranges[name])
+            bands = ranges.get("spacing_by_speed") or []
+            for speed, (lo, hi, m) in bands:
+                dom.extend((speed, lo, hi, m))
+        dom_arr = (c_double * max(1, len(dom)))(*dom)
+        params = (c_double * 7)(reach_m, no_leader_length,
+                                math.nan if leader_length_as is None else leader_length_as,
+                                command_tolerance, yield_tolerance, yield_hold, planning_margin)
+        if self.lib.obs_drive(self.ptr, drv, drv_len, tw, tw_len, dw, dw_len, int(default_dawdles),
+                              st, st_len, int(steppings is not None), int(ranges is not None),
+                              dom_arr, len(bands), params, speed_mode) != 0:
+            raise RuntimeError(self.lib.obs_error(self.ptr).decode(errors="replace"))
+
+    def drive_now(self) -> bool:
+        return bool(self.lib.obs_drive_now(self.ptr))
+
+    def _names(self, fn) -> list[str]:
+        n = ctypes.c_longlong()
+        ptr = fn(self.ptr, ctypes.byref(n))
+        if n.value == 0:
+            return []
+        return ctypes.string_at(ptr, n.value).decode().split("\0")[:-1]
+
+    def request(self) -> tuple[list[str], list[int], dict, list[int]]:
+        """This step's request: (SUMO ids, proto ids, the columns by COLUMNS' names and
+        ``has``, the ended proto ids)."""
+        lib, p = self.lib, self.ptr
+        n = lib.obs_req_size(p)
+        cols = {name: lib.obs_req_col(p, k)[:n] if n else [] for k, name in enumerate(self.COLUMNS)}
+        cols["has"] = [bool(x) for x in lib.obs_req_has(p)[:n]] if n else []
+        ids = lib.obs_req_ids(p)[:n] if n else []
+        m = lib.obs_ended_size(p)
+        ended = lib.obs_ended(p)[:m] if m else []
+        return self._names(lib.obs_req_names), ids, cols, ended
+
+    def apply(self, acceleration, model_weight, limited) -> None:
+        """The server's answer (its columns, parallel to the request) applied."""
+        n = len(acceleration)
+        c_double, c_ubyte = ctypes.c_double, ctypes.c_ubyte
+        acc = (c_double * max(1, n))(*acceleration)
+        w = (c_double * max(1, n))(*model_weight) if model_weight else None
+        lim = (c_ubyte * max(1, n))(*(1 if x else 0 for x in limited))
+        if self.lib.obs_apply(self.ptr, acc, w, lim) != 0:
+            raise RuntimeError(self.lib.obs_error(self.ptr).decode(errors="replace"))
+
+    def ctrl_names(self) -> list[str]:
+        return self._names(self.lib.obs_ctrl_names)
+
+    def lost(self) -> None:
+        if self.lib.obs_lost(self.ptr) != 0:
+            raise RuntimeError(self.lib.obs_error(self.ptr).decode(errors="replace"))
 
     def close(self) -> None:
         if self.ptr:

@@ -256,8 +256,8 @@ class ScenarioResult:
     # a step SUMO's own model drove: its junction approaches, stops, merges, free roads).
     commanded_brakings: int = 0
     design: str = "sumo"   # kept in summary.json: the suite's shards must agree on it
-    # Which loop measured the run: "compiled" (observe.cpp: libsumo without a server) or
-    # "python" (every other run; the reference).
+    # Which loop ran it: "compiled" (observe.cpp: libsumo) or "python" (TraCI, --observer
+    # python, or no compiler; the reference).
     observer: str = "python"
     sumo_calls: int = 0   # Python calls into SUMO (counted runs only: bench)
     # vType → vClass of the vTypes ``*`` left to SUMO (no road vehicles: rail, water, foot).

@@ -5,8 +5,8 @@ SUMO keeps every rule it has: driven vehicles keep their vType (``--twin``: comm
 a vType whose car-following model is not a safe-speed bound run on a Krauss twin, see
 ``write_twins``) and their lane changing. Each simulation step the bridge reads what the model
 and the measures need once (libsumo: plain getters, :class:`_Getters`; TraCI: one variable
-subscription per vehicle; a libsumo run without a server: the compiled observer of
-:mod:`platoon_bridge.observe`, one call per step) and sends every driven vehicle to the server
+subscription per vehicle; on libsumo the whole loop runs in compiled code, the same as the
+Python loop here: :mod:`platoon_bridge.observe`) and sends every driven vehicle to the server
 (its carried state follows the vehicle through every step). Who drives the step:
 
 - **the model**, behind a leader within ``LOOKAHEAD`` m: the server's acceleration a is commanded
@@ -450,7 +450,7 @@ _OBSERVER_NOTE: list[str] = []   # why the compiled observer is unavailable, log
 
 
 def _compiled_observer(observer: str, log, **kw):
-    """The compiled observer of a run without a server (:mod:`platoon_bridge.observe`), or None
+    """The compiled loop of a libsumo run (:mod:`platoon_bridge.observe`), or None
     where it is unavailable and ``observer`` is ``auto`` (the Python loop then runs; the reason
     is logged once per process). ``observer="compiled"`` makes unavailability an error."""
     from . import observe
@@ -461,8 +461,8 @@ def _compiled_observer(observer: str, log, **kw):
             raise UsageError(f"--observer compiled: {e}") from None
         if not _OBSERVER_NOTE:
             _OBSERVER_NOTE.append(str(e))
-            log(f"platoon_bridge: the compiled observer is unavailable, measuring in Python "
-                f"(slower): {e}")
+            log(f"platoon_bridge: the compiled observer is unavailable, the bridge's loop runs "
+                f"in Python (slower): {e}")
         return None
 
 
@@ -491,25 +491,12 @@ def _observe(sumo, res: ScenarioResult, obs, end: float, log, record: bool) -> S
             res.steps += 1
             with sumo.guard("reading the simulation"):
                 events = obs.step()
-            for ev in events:
-                if "log" in ev:
-                    log(ev["log"])
-                elif "collision" in ev:
-                    res.collisions.append(ev["collision"])
-                else:
-                    res.red_light_violations.append(ev["red_light"])
+            _take_events(res, events, log)
             t_done = time.perf_counter()
             res.phase_s.append((t_read - t_step, t_done - t_read, 0.0, 0.0))
             res.step_wall_s.append(t_done - ts)
         res.wall_s = time.perf_counter() - t0
-        r = obs.results()
-        for name in ("departed", "arrived", "teleports", "vehicle_steps", "stops",
-                     "observed_steps", "speed_violations", "emergency_brakings", "free_steps",
-                     "speed_std_steps", "speed_sum", "speed_std_sum", "max_over_allowed",
-                     "max_decel", "free_speed_sum"):
-            setattr(res, name, r[name])
-        res.min_gap = math.inf if r["min_gap"] is None else r["min_gap"]
-        res.edge_entries = dict(r["edge_entries"])
+        _take_results(res, obs.results())
         if record:
             res.samples = obs.samples()
             if not res.loop and len(res.samples):
@@ -517,6 +504,103 @@ def _observe(sumo, res: ScenarioResult, obs, end: float, log, record: bool) -> S
     finally:
         obs.close()
     return res
+
+
+def _drive(sumo, res: ScenarioResult, obs, driver: ServerDriver, session, end: float, log,
+           record: bool) -> ScenarioResult:
+    """The run with a server driving, the loop in compiled code (the same as the Python loop
+    of :func:`_run`, which stays the reference): per step one call reads SUMO, measures and
+    builds the request, the server answers, one call applies the answer."""
+    S = sumo.t.simulation
+    res.observer = "compiled"
+    t0 = time.perf_counter()
+    try:
+        while (times := _next_step(sumo, S, end)) is not None:
+            ts, t_step, t_read = times
+            res.steps += 1
+            with sumo.guard("reading the simulation"):
+                events = obs.step()
+                drive = obs.drive_now()
+                names, ids, cols, ended = obs.request() if drive else ([], [], {}, [])
+            _take_events(res, events, log)
+            t_call = time.perf_counter()
+            t_apply = None
+            if drive and ids:
+                r = driver.step(names, ids, cols["v"], cols["lv"], cols["s"], cols["ll"],
+                                cols["has"], ended, hand_back=obs.ctrl_names(), drop_in={
+                                    "allowed_speed_mps": cols["allowed"],
+                                    "max_accel_mps2": cols["accel"], "decel_mps2": cols["decel"],
+                                    "emergency_decel_mps2": cols["edecel"],
+                                    "min_gap_m": cols["mingap"], "time_headway_s": cols["tau"],
+                                    "leader_decel_mps2": cols["ldecel"],
+                                    "leader_accel_mps2": cols["laccel"],
+                                    **({"idm_stepping_s": cols["stepping"]}
+                                       if session.model.kind == "sumo-idm" else {})})
+                if r is None:
+                    res.server_lost = driver.lost
+                    with sumo.guard("handing vehicles back to SUMO"):
+                        obs.lost()
+                    continue
+                t_apply = time.perf_counter()
+                with sumo.guard("applying the speeds"):
+                    obs.apply(r.acceleration, r.model_weight, r.limited)
+            t_done = time.perf_counter()
+            t_apply = t_apply or t_done
+            res.phase_s.append((t_read - t_step, t_call - t_read, t_apply - t_call,
+                                t_done - t_apply))
+            res.step_wall_s.append(t_done - ts)
+        res.wall_s = time.perf_counter() - t0
+        r = obs.results()
+        _take_results(res, r)
+        for name in ("driven_vehicles", "driven_vehicle_steps", "commanded_steps",
+                     "server_limited", "commanded_speed_violations", "commanded_brakings",
+                     "overlaps", "driven_speed_sum"):
+            setattr(res, name, r[name])
+        res.max_driven = r["max_driven"]
+        res.sumo_changed = dict(r["sumo_changed"])
+        res.sumo_changed_by_size = dict(r["sumo_changed_by_size"])
+        res.sumo_changed_by_vtype = {t: dict(c) for t, c in r["sumo_changed_by_vtype"].items()}
+        res.shares = {t: dict(c) for t, c in r["shares"].items()}
+        if record:
+            res.samples = obs.samples()
+            if not res.loop and len(res.samples):
+                res.x_len = column_max(res.samples, 1)
+    finally:
+        obs.close()
+    _session_stats(res, session)
+    return res
+
+
+def _take_events(res: ScenarioResult, events: list[dict], log) -> None:
+    """The compiled observer's events of one step, into ``res`` and the log."""
+    for ev in events:
+        if "log" in ev:
+            log(ev["log"])
+        elif "collision" in ev:
+            res.collisions.append(ev["collision"])
+        else:
+            res.red_light_violations.append(ev["red_light"])
+
+
+def _take_results(res: ScenarioResult, r: dict) -> None:
+    """The compiled observer's measures (``obs.results()``) into ``res``."""
+    for name in ("departed", "arrived", "teleports", "vehicle_steps", "stops",
+                 "observed_steps", "speed_violations", "emergency_brakings", "free_steps",
+                 "speed_std_steps", "speed_sum", "speed_std_sum", "max_over_allowed",
+                 "max_decel", "free_speed_sum"):
+        setattr(res, name, r[name])
+    res.min_gap = math.inf if r["min_gap"] is None else r["min_gap"]
+    res.edge_entries = dict(r["edge_entries"])
+
+
+def _session_stats(res: ScenarioResult, session) -> None:
+    """What the session counted over the run, into ``res``."""
+    if session is not None:
+        res.server_calls, res.server_s = session.calls, session.call_s
+        res.safety_limited = session.limited
+        res.out_of_domain = session.out_of_domain
+        res.server_emergency = session.emergency_braking
+        res.safety = session.safety
 
 
 def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_length_as, twins,
@@ -637,16 +721,28 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     reach_m = interaction_range(ranges) if ranges else math.inf
     steppings = (vtype_steppings(cfg)
                  if session is not None and session.model.kind == "sumo-idm" else None)
-    if observer == "compiled" and (sumo.use_traci or session is not None):
-        raise UsageError("--observer compiled measures a libsumo run without a server only "
-                         "(not with --traci, not with a server driving)")
-    if session is None and not sumo.use_traci and observer != "python":
+    if observer == "compiled" and sumo.use_traci:
+        raise UsageError("--observer compiled needs libsumo (not --traci: SUMO runs in another "
+                         "process there)")
+    if not sumo.use_traci and observer != "python":
         with sumo.guard("starting the compiled observer"):
             obs = _compiled_observer(observer, log, record=record, ring=ring, per_edge=per_edge,
                                      dt=dt, observed_types=sorted(observed), edges=edges,
                                      edge_start=edge_start, ring_length=C)
+            if obs is not None and session is not None:
+                obs.drive(driven=sorted(driven_types), twins=twins,
+                          dawdling={t: models.get(t, cf_default) in DAWDLING_MODELS
+                                    for t in types},
+                          default_dawdles=cf_default in DAWDLING_MODELS, steppings=steppings,
+                          ranges=ranges, reach_m=reach_m, no_leader_length=no_leader_length,
+                          leader_length_as=leader_length_as,
+                          command_tolerance=COMMAND_TOLERANCE, yield_tolerance=YIELD_TOLERANCE,
+                          yield_hold=YIELD_HOLD_S, planning_margin=PLANNING_MARGIN_M,
+                          speed_mode=SPEED_MODE)
         if obs is not None:
-            return _observe(sumo, res, obs, end, log, record)
+            if session is None:
+                return _observe(sumo, res, obs, end, log, record)
+            return _drive(sumo, res, obs, driver, session, end, log, record)
     res.observer = "python"
     t0 = time.perf_counter()
 
@@ -992,12 +1088,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         res.phase_s.append((t_read - t_step, t_call - t_read, t_apply - t_call, t_done - t_apply))
         res.step_wall_s.append(t_done - ts)
     res.wall_s = time.perf_counter() - t0
-    if session is not None:
-        res.server_calls, res.server_s = session.calls, session.call_s
-        res.safety_limited = session.limited
-        res.out_of_domain = session.out_of_domain
-        res.server_emergency = session.emergency_braking
-        res.safety = session.safety
+    _session_stats(res, session)
     if not ring and res.samples:
         res.x_len = column_max(res.samples, 1)
     return res

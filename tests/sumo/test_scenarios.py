@@ -190,11 +190,11 @@ class Scenarios(unittest.TestCase):
             self.assertAlmostEqual(r["floor_ratio"],
                                    r["floor_step_ms"] / r["sumo_alone_step_ms"])
             self.assertEqual(r["collisions"], 0)
-            # Every driven car is read and commanded each step: at least a getter and setSpeed,
-            # and no more than the reads the sumo design documents (6 getters and setSpeed,
-            # plus the calls of the step shared by all).
-            self.assertGreaterEqual(r["sumo_calls_per_vehicle_step"], 2.0)
-            self.assertLess(r["sumo_calls_per_vehicle_step"], 12.0)
+            # Every driven car is read and commanded each step, in compiled code (observe.cpp):
+            # Python's calls into SUMO are the step's few (the end test, the step), fewer than
+            # one per vehicle even with 12 cars.
+            self.assertGreater(r["sumo_calls_per_vehicle_step"], 0.0)
+            self.assertLess(r["sumo_calls_per_vehicle_step"], 1.0)
         self.assertIn("floor", p.stdout)
         self.assertIn("calls/veh", p.stdout)
 

@@ -123,11 +123,26 @@ class CompiledObserver(unittest.TestCase):
     """A run without a server on libsumo is measured in compiled code (observe.cpp); the Python
     loop is the reference. Both must give the same summary, every count and every sum."""
 
-    def same(self, cfg: Path, vtypes: list[str], end: float | None = None) -> dict:
+    def same(self, cfg: Path, vtypes: list[str], end: float | None = None, server=None,
+             **kw) -> dict:
+        """Both loops' summaries of one run of ``cfg``, held equal; ``server``: a LocalServer
+        driving ``vtypes`` (a fresh session each), else SUMO alone."""
         from platoon_bridge import scenario
+        from platoon_bridge.client import Client
         got = {}
         for observer in ("python", "compiled"):
-            res = scenario.run(cfg, None, vtypes, end, observer=observer, log=lambda m: None)
+            client = session = None
+            if server is not None:
+                client = Client(server.address).connect()
+                session = client.open_session(scenario.step_length(cfg), client_name="observer",
+                                              drop_in=True, simulator_keeps_safety=True)
+            try:
+                res = scenario.run(cfg, session, vtypes, end, observer=observer,
+                                   log=lambda m: None, **kw)
+            finally:
+                if session is not None:
+                    session.close()
+                    client.close()
             self.assertEqual(res.observer, observer)
             s = scenario.summary(res)
             s.pop("timing")
@@ -160,6 +175,28 @@ class CompiledObserver(unittest.TestCase):
                 else:
                     self.assertGreater(s["free_flow_vehicle_steps"], 0)
 
+    def test_the_server_driving(self):
+        # The driving loop in compiled code against the Python one, with the same server: equal
+        # commands give equal traffic, so any difference in reading, who drives, the request,
+        # applying the answer or the share accounting shows in the summary.
+        from platoon_bridge import scenario
+        with LocalServer(model=DROP_IN_MODEL, binary=binary()) as srv:
+            for name, vtypes, kw in (("arterial", ["*"], {}), ("ring", [], {}),
+                                     ("lanedrop_mixed", [], {}), ("onramp", ["*"], {}),
+                                     ("offramp", [], {}), ("lanedrop_mixed", [], {"twin": True}),
+                                     ("onramp", [], {"leader_length_as": 4.7})):
+                with self.subTest(name, **kw):
+                    s = self.same(scenario.resolve_config(name), vtypes, 300, server=srv, **kw)
+                    self.assertGreater(s["commanded_vehicle_steps"], 1000)
+                    self.assertGreater(s["learned_vehicle_steps"], 0)
+            s = self.same(crossings_grid("observer-crossings-driven"), ["*"], server=srv)
+            self.assertGreater(s["teleports"], 0)
+            self.assertGreater(s["approach_vehicle_steps"], 0)
+        # SUMO's IDM served (the null test's model): the request's stepping column.
+        with LocalServer(model="sumo-idm", binary=binary()) as srv:
+            s = self.same(scenario.resolve_config("crossing"), ["*"], 300, server=srv)
+            self.assertGreater(s["commanded_vehicle_steps"], 1000)
+
     def test_without_a_usable_cache_python_measures_or_compiled_is_an_error(self):
         # A cache folder that cannot be made (below a file): `auto` measures in Python and says
         # why once; `--observer compiled` is a usage error naming the cache.
@@ -182,7 +219,7 @@ class CompiledObserver(unittest.TestCase):
         p = run_bridge("scenario", "--config", "ring", "--sumo-only", "--traci", "--observer",
                        "compiled", "--end", "20", "--out", str(out))
         self.assertEqual(p.returncode, 2, p.stderr)
-        self.assertIn("not with --traci", p.stderr)
+        self.assertIn("needs libsumo (not --traci", p.stderr)
 
     def test_collisions_and_teleports(self):
         s = self.same(crossings_grid("observer-crossings"), ["*"])
@@ -323,13 +360,12 @@ class Compare(unittest.TestCase):
         for row in (only, driven):
             parts = row["sumo_step_s"] + row["read_s"] + row["grpc_s"] + row["apply_s"]
             self.assertLessEqual(parts, row["wall_s"])
-        self.assertGreaterEqual(driven["sumo_calls_per_vehicle_step"], 2.0)
-        self.assertLess(driven["sumo_calls_per_vehicle_step"], 12.0)
-        # The compiled observer reads the vehicles in C++: Python makes a few calls a step
-        # (the end test, the step), far below one per vehicle.
-        self.assertEqual(only["observer"], "compiled")
-        self.assertGreater(only["sumo_calls_per_vehicle_step"], 0.0)
-        self.assertLess(only["sumo_calls_per_vehicle_step"], 0.2)
+        # The compiled loop reads (and commands) the vehicles in C++: Python makes a few calls
+        # a step (the end test, the step), far below one per vehicle.
+        for row in (only, driven):
+            self.assertEqual(row["observer"], "compiled")
+            self.assertGreater(row["sumo_calls_per_vehicle_step"], 0.0)
+            self.assertLess(row["sumo_calls_per_vehicle_step"], 0.2)
         self.assertIn("× sumo", p.stdout)
         self.assertIn("with --sumo-only", p.stdout)
 
