@@ -479,38 +479,12 @@ def _next_step(sumo, S, end: float) -> tuple[float, float, float] | None:
     return ts, t_step, time.perf_counter()
 
 
-def _observe(sumo, res: ScenarioResult, obs, end: float, log, record: bool) -> ScenarioResult:
-    """The run without a server, measured by the compiled observer: SUMO steps, and one call
-    per step measures it (the same measures as the Python loop of :func:`_run`)."""
-    S = sumo.t.simulation
-    res.observer = "compiled"
-    t0 = time.perf_counter()
-    try:
-        while (times := _next_step(sumo, S, end)) is not None:
-            ts, t_step, t_read = times
-            res.steps += 1
-            with sumo.guard("reading the simulation"):
-                events = obs.step()
-            _take_events(res, events, log)
-            t_done = time.perf_counter()
-            res.phase_s.append((t_read - t_step, t_done - t_read, 0.0, 0.0))
-            res.step_wall_s.append(t_done - ts)
-        res.wall_s = time.perf_counter() - t0
-        _take_results(res, obs.results())
-        if record:
-            res.samples = obs.samples()
-            if not res.loop and len(res.samples):
-                res.x_len = column_max(res.samples, 1)
-    finally:
-        obs.close()
-    return res
-
-
-def _drive(sumo, res: ScenarioResult, obs, driver: ServerDriver, session, end: float, log,
-           record: bool) -> ScenarioResult:
-    """The run with a server driving, the loop in compiled code (the same as the Python loop
-    of :func:`_run`, which stays the reference): per step one call reads SUMO, measures and
-    builds the request, the server answers, one call applies the answer."""
+def _compiled_loop(sumo, res: ScenarioResult, obs, driver: ServerDriver, session, end: float,
+                   log, record: bool) -> ScenarioResult:
+    """The run with the loop in compiled code (the same as the Python loop of :func:`_run`,
+    which stays the reference): per step one call reads SUMO, measures and, where a server
+    drives (``session``), builds the request; the server answers; one call applies the
+    answer. Without a session it only measures."""
     S = sumo.t.simulation
     res.observer = "compiled"
     t0 = time.perf_counter()
@@ -740,9 +714,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                           yield_hold=YIELD_HOLD_S, planning_margin=PLANNING_MARGIN_M,
                           speed_mode=SPEED_MODE)
         if obs is not None:
-            if session is None:
-                return _observe(sumo, res, obs, end, log, record)
-            return _drive(sumo, res, obs, driver, session, end, log, record)
+            return _compiled_loop(sumo, res, obs, driver, session, end, log, record)
     res.observer = "python"
     t0 = time.perf_counter()
 
