@@ -6,7 +6,8 @@ step, reading SUMO, the gRPC call, applying the speeds (the ratio is what to com
 Beside them, the *floor*: the same scenario driven by the thinnest loop the two APIs allow (per
 vehicle ``getSpeed``, ``getLeader``, ``getAllowedSpeed`` and ``setSpeed``, one ``Step``; none of
 the bridge's checks or measurements), so that the bridge's own share is told apart from what any
-Python co-simulation through libsumo and gRPC pays on this machine.
+Python co-simulation through libsumo and gRPC pays on this machine. (On libsumo the bridge's loop
+is compiled, ``observe.cpp``: it can cost less than this Python floor.)
 
 ``--config CFG`` (:func:`run_config`) measures a user's scenario instead, whole: the ``sumo``
 program, SUMO stepping alone in Python, the same with the five reads per vehicle that

@@ -43,10 +43,11 @@ class ServerDriver:
     def step(self, names: list[str], ids: list[int], speed: list[float],
              leader_speed: list[float], spacing: list[float], leader_length: list[float],
              has_leader: list[bool] | None = None, ended: list[int] = (),
-             drop_in: dict | None = None, hand_back: list[str] | None = None):
+             drop_in: dict | None = None, hand_back=None):
         """One ``Step``; the answer (a :class:`StepResult`) for the caller to apply, or ``None``
         when the server was lost and the run goes on with SUMO (``on_server_loss="sumo"``: the
-        vehicles of ``hand_back`` go back to SUMO)."""
+        vehicles of ``hand_back`` go back to SUMO — a list, or a function that lists them, asked
+        only then)."""
         t0 = time.perf_counter()
         try:
             r = self.session.step(ids, speed, leader_speed, spacing, leader_length, has_leader,
@@ -54,7 +55,8 @@ class ServerDriver:
         except ServerLost as e:
             if self.on_server_loss != "sumo":
                 raise
-            self._lost(e, names if hand_back is None else hand_back)
+            self._lost(e, names if hand_back is None
+                       else hand_back() if callable(hand_back) else hand_back)
             self.call_s = time.perf_counter() - t0
             return None
         self.call_s = time.perf_counter() - t0

@@ -157,6 +157,7 @@ struct Observer {
         double gap = 0.0, allowed = 0.0, pos = 0.0, own = 0.0;
         int signals = 0;
         bool has_signals = false;
+        const LaneFacts* facts = nullptr;   // its lane's (observed vehicles)
     };
     std::vector<Row> rows;
     size_t nrows = 0;
@@ -595,9 +596,10 @@ struct Observer {
                 r.allowed = libsumo::Vehicle::getAllowedSpeed(vid);
                 r.lane = libsumo::Vehicle::getLaneID(vid);
                 r.pos = libsumo::Vehicle::getLanePosition(vid);
+                r.facts = &facts(r.lane);   // (unordered_map elements stay where they are)
                 if (driving_configured) {
                     r.own = libsumo::Vehicle::getSpeedWithoutTraCI(vid);
-                    if (facts(r.lane).beside) {
+                    if (r.facts->beside) {
                         r.signals = libsumo::Vehicle::getSignals(vid);
                         r.has_signals = true;
                     }
@@ -731,7 +733,7 @@ struct Observer {
                     if (bumper >= p.min_gap || leader_lane() == r.lane) min_gap = bumper;
                 }
             }
-            const LaneFacts& f = facts(r.lane);
+            const LaneFacts& f = *r.facts;
             const double to_end = f.length - r.pos;
             const bool near = f.internal || (to_end < k.free_gap && f.controlled);
             if ((!has || r.gap + p.min_gap > k.free_gap) && !near) {
@@ -904,8 +906,9 @@ struct Observer {
             const double sp = req_cols[2][i] - req_cols[3][i] + d.no_leader_length;
             if (share == "out_of_domain" && sp > d.reach_m) share = "free_road";
             auto& counts = shares[veh.type];
-            for (const char* s0 : {"learned", "blended", "out_of_domain", "free_road", "approach"})
-                counts.try_emplace(s0, 0);
+            if (counts.empty())   // a vType's first step: every share present (dict.fromkeys)
+                for (const char* s0 : {"learned", "blended", "out_of_domain", "free_road", "approach"})
+                    counts.emplace(s0, 0);
             ++counts[share];
             if (d.has_domain && (share == "blended" || share == "out_of_domain"))
                 ++counts[share + ":" + limiting_input(v, lv, sp)];

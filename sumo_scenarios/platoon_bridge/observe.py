@@ -313,7 +313,7 @@ class Observer:
         c_double, c_ubyte = ctypes.c_double, ctypes.c_ubyte
         acc = (c_double * max(1, n))(*acceleration)
         w = (c_double * max(1, n))(*model_weight) if model_weight else None
-        lim = (c_ubyte * max(1, n))(*(1 if x else 0 for x in limited))
+        lim = (c_ubyte * max(1, n))(*limited)   # (bools are 0 and 1)
         if self.lib.obs_apply(self.ptr, acc, w, lim) != 0:
             raise RuntimeError(self.lib.obs_error(self.ptr).decode(errors="replace"))
 

@@ -4,10 +4,11 @@ kept by SUMO (issue 18's design; what the runs share with their measures is ``sc
 SUMO keeps every rule it has: driven vehicles keep their vType (``--twin``: commanded vehicles of
 a vType whose car-following model is not a safe-speed bound run on a Krauss twin, see
 ``write_twins``) and their lane changing. Each simulation step the bridge reads what the model
-and the measures need once (libsumo: plain getters, :class:`_Getters`; TraCI: one variable
-subscription per vehicle; on libsumo the whole loop runs in compiled code, the same as the
-Python loop here: :mod:`platoon_bridge.observe`) and sends every driven vehicle to the server
-(its carried state follows the vehicle through every step). Who drives the step:
+and the measures need once (on libsumo the whole loop runs in compiled code,
+:mod:`platoon_bridge.observe`, the same as the Python loop here, which reads with plain getters,
+:class:`_Getters`, under ``--observer python``; TraCI: one variable subscription per vehicle)
+and sends every driven vehicle to the server (its carried state follows the vehicle through
+every step). Who drives the step:
 
 - **the model**, behind a leader within ``LOOKAHEAD`` m: the server's acceleration a is commanded
   as the next speed ``setSpeed(v + a·dt)`` under ``SPEED_MODE`` 27 (SUMO's safe speed, max accel,
@@ -500,16 +501,11 @@ def _compiled_loop(sumo, res: ScenarioResult, obs, driver: ServerDriver, session
             t_call = time.perf_counter()
             t_apply = None
             if drive and ids:
+                # (the driven vehicles to hand back are listed only if the server is lost)
                 r = driver.step(names, ids, cols["v"], cols["lv"], cols["s"], cols["ll"],
-                                cols["has"], ended, hand_back=obs.ctrl_names(), drop_in={
-                                    "allowed_speed_mps": cols["allowed"],
-                                    "max_accel_mps2": cols["accel"], "decel_mps2": cols["decel"],
-                                    "emergency_decel_mps2": cols["edecel"],
-                                    "min_gap_m": cols["mingap"], "time_headway_s": cols["tau"],
-                                    "leader_decel_mps2": cols["ldecel"],
-                                    "leader_accel_mps2": cols["laccel"],
-                                    **({"idm_stepping_s": cols["stepping"]}
-                                       if session.model.kind == "sumo-idm" else {})})
+                                cols["has"], ended, hand_back=obs.ctrl_names,
+                                drop_in=_drop_in(cols, cols["stepping"]
+                                                 if session.model.kind == "sumo-idm" else None))
                 if r is None:
                     res.server_lost = driver.lost
                     with sumo.guard("handing vehicles back to SUMO"):
@@ -543,6 +539,18 @@ def _compiled_loop(sumo, res: ScenarioResult, obs, driver: ServerDriver, session
         obs.close()
     _session_stats(res, session)
     return res
+
+
+def _drop_in(cols: dict, stepping: list[float] | None) -> dict:
+    """The request's drop-in columns (``drop_in`` of ``Session.step``) from a loop's columns by
+    their short names; ``stepping``: each vehicle's IDM stepping, sent for ``sumo-idm`` only."""
+    out = {"allowed_speed_mps": cols["allowed"], "max_accel_mps2": cols["accel"],
+           "decel_mps2": cols["decel"], "emergency_decel_mps2": cols["edecel"],
+           "min_gap_m": cols["mingap"], "time_headway_s": cols["tau"],
+           "leader_decel_mps2": cols["ldecel"], "leader_accel_mps2": cols["laccel"]}
+    if stepping is not None:
+        out["idm_stepping_s"] = stepping
+    return out
 
 
 def _take_events(res: ScenarioResult, events: list[dict], log) -> None:
@@ -706,7 +714,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
             if obs is not None and session is not None:
                 obs.drive(driven=sorted(driven_types), twins=twins,
                           dawdling={t: models.get(t, cf_default) in DAWDLING_MODELS
-                                    for t in types},
+                                    for t in {*types, *models}},
                           default_dawdles=cf_default in DAWDLING_MODELS, steppings=steppings,
                           ranges=ranges, reach_m=reach_m, no_leader_length=no_leader_length,
                           leader_length_as=leader_length_as,
@@ -986,16 +994,9 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
         t_apply = None
         if drive and req["ids"]:
             r = driver.step(names, req["ids"], req["v"], req["lv"], req["s"], req["ll"],
-                            req["has"], ended, hand_back=list(ctrl), drop_in={
-                                "allowed_speed_mps": req["allowed"],
-                                "max_accel_mps2": req["accel"], "decel_mps2": req["decel"],
-                                "emergency_decel_mps2": req["edecel"],
-                                "min_gap_m": req["mingap"], "time_headway_s": req["tau"],
-                                "leader_decel_mps2": req["ldecel"],
-                                "leader_accel_mps2": req["laccel"],
-                                **({"idm_stepping_s": [steppings.get(type_of[n], 0.25)
-                                                       for n in names]}
-                                   if steppings is not None else {})})
+                            req["has"], ended, hand_back=list(ctrl), drop_in=_drop_in(
+                                req, [steppings.get(type_of[n], 0.25) for n in names]
+                                if steppings is not None else None))
             if r is None:
                 res.server_lost = driver.lost
                 with sumo.guard("handing vehicles back to SUMO"):
