@@ -12,6 +12,9 @@ from .errors import ServerLost, ServerRefused, ServerUnreachable
 
 pb2, pb2_grpc = stubs.load()
 
+# The Step method's full name (proto/platoon/v1/car_following.proto).
+STEP_METHOD = "/platoon.v1.CarFollowing/Step"
+
 # Status codes after which the server (or its state) is gone: SUMO may take over.
 _LOST = {grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED,
          grpc.StatusCode.CANCELLED, grpc.StatusCode.UNKNOWN, grpc.StatusCode.INTERNAL}
@@ -154,6 +157,7 @@ class Session:
         self.out_of_domain = 0  # drop-in: vehicle-steps outside the model's operating domain
         self.emergency_braking = 0  # drop-in: vehicle-steps braking beyond the vType's decel
         self.vehicle_steps = 0
+        self._raw_step = None   # Step without (de)serializers, made on first use
 
     def step(self, ids: list[int], speed: list[float], leader_speed: list[float],
              spacing: list[float], leader_length: list[float] | None = None,
@@ -165,12 +169,40 @@ class Session:
                               speed_mps=speed, leader_speed_mps=leader_speed, spacing_m=spacing,
                               leader_length_m=leader_length or (), has_leader=has_leader or (),
                               ended_ids=ended_ids, **(drop_in or {}))
-        stub, md = self.client.stub, self.client._md()
+        resp = self._call(self.client.stub.Step, req,
+                          lambda: names if names is not None else [str(i) for i in ids])
+        self.counted(len(ids), sum(resp.limited), resp.out_of_domain, resp.emergency_braking)
+        return StepResult(list(resp.acceleration_mps2), list(resp.limited), resp.new_vehicles,
+                          resp.ended_freed, resp.out_of_domain, resp.emergency_braking,
+                          list(resp.model_weight))
+
+    def step_encoded(self, encode, names) -> bytes:
+        """One request the caller serialized itself — ``encode(session_id, step_index)`` gives a
+        ``StepRequest``'s bytes (the compiled loop's, see ``observe.cpp``) — and the answer as
+        a ``StepResponse``'s bytes, which the caller reads and then counts (:meth:`counted`).
+        ``names()`` lists the vehicles' SUMO ids, asked only for an error. Retries, errors and
+        the step index as :meth:`step`."""
+        if self._raw_step is None:
+            # No serializers: gRPC sends and returns the bytes as they are.
+            self._raw_step = self.client.channel.unary_unary(STEP_METHOD)
+        return self._call(self._raw_step, encode(self.id, self.step_index), names)
+
+    def counted(self, vehicles: int, limited: int, out_of_domain: int, emergency_braking: int):
+        """One answer's counts, into the session's totals."""
+        self.limited += limited
+        self.out_of_domain += out_of_domain
+        self.emergency_braking += emergency_braking
+        self.vehicle_steps += vehicles
+
+    def _call(self, method, req, names):
+        """``method(req)`` with the retries of the same step index; the step index advances
+        on success. ``names()``: the vehicles' SUMO ids for an error's message."""
+        md = self.client._md()
         t0 = time.perf_counter()
         attempt = 0
         while True:
             try:
-                resp = stub.Step(req, timeout=self.client.call_timeout, metadata=md)
+                resp = method(req, timeout=self.client.call_timeout, metadata=md)
                 break
             except grpc.RpcError as e:
                 code = e.code()
@@ -178,20 +210,14 @@ class Session:
                     attempt += 1
                     time.sleep(0.05 * attempt)  # back-off between retries of the same step
                     continue
-                who = names if names is not None else [str(i) for i in ids]
+                who = names()
                 if code in _LOST or code == grpc.StatusCode.NOT_FOUND:
                     raise ServerLost(self.step_index, who, f"{code.name}: {e.details()}") from None
                 raise ServerRefused("Step", code.name, e.details(), self.step_index, who) from None
         self.call_s += time.perf_counter() - t0
         self.calls += 1
         self.step_index += 1
-        self.limited += sum(resp.limited)
-        self.out_of_domain += resp.out_of_domain
-        self.emergency_braking += resp.emergency_braking
-        self.vehicle_steps += len(ids)
-        return StepResult(list(resp.acceleration_mps2), list(resp.limited), resp.new_vehicles,
-                          resp.ended_freed, resp.out_of_domain, resp.emergency_braking,
-                          list(resp.model_weight))
+        return resp
 
     def close(self):
         """Closes the session; returns (steps, vehicles) or None if the server is gone."""

@@ -48,15 +48,25 @@ class ServerDriver:
         when the server was lost and the run goes on with SUMO (``on_server_loss="sumo"``: the
         vehicles of ``hand_back`` go back to SUMO — a list, or a function that lists them, asked
         only then)."""
+        return self._call(lambda: self.session.step(ids, speed, leader_speed, spacing,
+                                                    leader_length, has_leader, ended,
+                                                    names=names, drop_in=drop_in),
+                          names if hand_back is None else hand_back)
+
+    def step_encoded(self, encode, names, hand_back):
+        """:meth:`step` for a request the caller serialized (``Session.step_encoded``): the
+        answer's bytes, or ``None`` when the server was lost and the run goes on with SUMO.
+        ``names()`` labels errors; ``hand_back``: a list, or a function listing them."""
+        return self._call(lambda: self.session.step_encoded(encode, names), hand_back)
+
+    def _call(self, call, hand_back):
         t0 = time.perf_counter()
         try:
-            r = self.session.step(ids, speed, leader_speed, spacing, leader_length, has_leader,
-                                  ended, names=names, drop_in=drop_in)
+            r = call()
         except ServerLost as e:
             if self.on_server_loss != "sumo":
                 raise
-            self._lost(e, names if hand_back is None
-                       else hand_back() if callable(hand_back) else hand_back)
+            self._lost(e, hand_back() if callable(hand_back) else hand_back)
             self.call_s = time.perf_counter() - t0
             return None
         self.call_s = time.perf_counter() - t0

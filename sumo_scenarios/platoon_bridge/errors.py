@@ -83,6 +83,20 @@ class ServerRefused(BridgeError):
         self.vehicles = vehicles or []
 
 
+class ServerAnswerInvalid(ServerRefused):
+    """The server's answer to a Step cannot be read, or does not fit the request (another
+    number of accelerations than vehicles, …): nothing of it was applied, and the run ends as
+    for a refusal (a server of another protocol version or implementation)."""
+
+    def __init__(self, step: int, vehicles: list[str], detail: str):
+        BridgeError.__init__(self, f"the platoon server's answer to Step at step {step} is "
+                                   f"unusable: {detail}")
+        self.code = "INVALID_ANSWER"
+        self.detail = detail
+        self.step = step
+        self.vehicles = list(vehicles)
+
+
 class SumoError(BridgeError):
     """SUMO (libsumo or TraCI) reported an error or died."""
 

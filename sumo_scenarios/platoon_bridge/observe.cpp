@@ -6,7 +6,9 @@
 // city network without a server and 5–6× with one (issue 18 asks 1.5× and 4× at most).
 // What: exactly `sumo_rules._run`'s loop (the Python loop is the reference;
 // `tests/sumo/test_sumo_rules.py` holds both to the same summary), one call per simulation step
-// (`obs_step`), then the request read in bulk and one call applying the answer (`obs_apply`).
+// (`obs_step`), then the request serialized as the server's protobuf message (`obs_req_encode`)
+// and one call reading and applying its serialized answer (`obs_apply_answer`): neither passes
+// through Python objects.
 // How it meets the simulation: the module is linked against the `_libsumo` extension that Python
 // has already loaded (`observe.py` builds it), so its libsumo:: calls act on the same simulation
 // as the Python ones.
@@ -24,6 +26,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <stdexcept>
 #include <exception>
 #include <list>
 #include <tuple>
@@ -34,6 +38,138 @@
 #include <vector>
 
 namespace {
+
+// --- platoon.v1.StepRequest / StepResponse in protobuf's wire format (proto3: repeated scalars
+// packed, in field order, zero scalars left out — what protobuf itself writes, byte for byte;
+// tests/sumo/test_sumo_rules.py compares the two). Why here: built in Python from the request's
+// columns, a city's request and answer cost more than the server's model (13 columns of Python
+// floats made and read back each step); as bytes they pass through Python untouched.
+
+void put_varint(std::string& out, unsigned long long x) {
+    while (x >= 0x80) {
+        out += static_cast<char>((x & 0x7f) | 0x80);
+        x >>= 7;
+    }
+    out += static_cast<char>(x);
+}
+
+void put_tag(std::string& out, int field, int wire_type) {
+    put_varint(out, (static_cast<unsigned long long>(field) << 3) | static_cast<unsigned>(wire_type));
+}
+
+void put_doubles(std::string& out, int field, const std::vector<double>& xs) {
+    if (xs.empty()) return;
+    put_tag(out, field, 2);
+    put_varint(out, 8 * xs.size());
+    const size_t at = out.size();
+    out.resize(at + 8 * xs.size());
+    std::memcpy(&out[at], xs.data(), 8 * xs.size());   // little-endian IEEE 754, as the wire
+}
+
+template <class T>
+void put_varints(std::string& out, int field, const std::vector<T>& xs) {
+    if (xs.empty()) return;
+    std::string body;
+    for (T x : xs) put_varint(body, static_cast<unsigned long long>(x));
+    put_tag(out, field, 2);
+    put_varint(out, body.size());
+    out += body;
+}
+
+// The server's answer cannot be read, or does not fit the request (nothing was applied).
+struct BadAnswer : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+// A StepResponse, read: the fields the bridge uses; unknown fields skipped, either encoding of a
+// repeated scalar (packed or not) accepted, as protobuf's parsers do.
+struct Answer {
+    unsigned long long step_index = 0, new_vehicles = 0, ended_freed = 0, out_of_domain = 0,
+                       emergency_braking = 0;
+    std::vector<double> acceleration, model_weight;
+    std::vector<unsigned char> limited;
+};
+
+struct Reader {
+    const unsigned char* p;
+    const unsigned char* end;
+
+    [[noreturn]] static void bad(const std::string& what) {
+        throw BadAnswer("malformed StepResponse: " + what);
+    }
+    unsigned long long varint() {
+        unsigned long long x = 0;
+        for (int shift = 0; shift < 64; shift += 7) {
+            if (p >= end) bad("truncated varint");
+            const unsigned char b = *p++;
+            x |= static_cast<unsigned long long>(b & 0x7f) << shift;
+            if (!(b & 0x80)) return x;
+        }
+        bad("varint longer than 10 bytes");
+    }
+    const unsigned char* take(unsigned long long n) {
+        if (n > static_cast<unsigned long long>(end - p)) bad("truncated field");
+        const unsigned char* at = p;
+        p += n;
+        return at;
+    }
+    double fixed64() {
+        double x;
+        std::memcpy(&x, take(8), 8);
+        return x;
+    }
+};
+
+Answer parse_answer(const unsigned char* buf, long long len) {
+    Answer a;
+    Reader r{buf, buf + len};
+    auto doubles = [&](int wt, std::vector<double>& out) {
+        if (wt == 1) {
+            out.push_back(r.fixed64());
+        } else if (wt == 2) {
+            const unsigned long long n = r.varint();
+            if (n % 8) Reader::bad("packed doubles of " + std::to_string(n) + " bytes");
+            const unsigned char* at = r.take(n);
+            const size_t k = out.size();
+            out.resize(k + n / 8);
+            std::memcpy(out.data() + k, at, n);
+        } else {
+            Reader::bad("wire type " + std::to_string(wt) + " for a double");
+        }
+    };
+    while (r.p < r.end) {
+        const unsigned long long tag = r.varint();
+        const int field = static_cast<int>(tag >> 3), wt = static_cast<int>(tag & 7);
+        if (field == 2) {
+            doubles(wt, a.acceleration);
+        } else if (field == 6) {
+            doubles(wt, a.model_weight);
+        } else if (field == 3 && wt == 2) {
+            const unsigned long long n = r.varint();
+            Reader sub{r.take(n), r.p};
+            while (sub.p < sub.end) a.limited.push_back(sub.varint() != 0);
+        } else if (field == 3 && wt == 0) {
+            a.limited.push_back(r.varint() != 0);
+        } else if (wt == 0) {
+            const unsigned long long x = r.varint();
+            if (field == 1) a.step_index = x;
+            else if (field == 4) a.new_vehicles = x;
+            else if (field == 5) a.ended_freed = x;
+            else if (field == 7) a.out_of_domain = x;
+            else if (field == 8) a.emergency_braking = x;
+        } else if (wt == 1) {
+            r.take(8);
+        } else if (wt == 2) {
+            r.take(r.varint());
+        } else if (wt == 5) {
+            r.take(4);
+        } else {
+            Reader::bad("wire type " + std::to_string(wt) + " (field " + std::to_string(field) + ")");
+        }
+    }
+    return a;
+}
+
 
 // The constants of scenario.py (passed in by observe.py so that there is one source of each).
 struct Constants {
@@ -197,6 +333,7 @@ struct Observer {
     std::vector<unsigned char> req_has;
     std::vector<double> req_cols[13];          // v lv s ll allowed accel decel edecel mingap tau ldecel laccel stepping
     std::string req_names;                     // NUL-separated
+    std::string wire;                          // the request, serialized (encode)
     // Share accounting: vType → counter name → count (scenario.SHARES, "share:input",
     // "server_limited"); SUMO's changes in all and by vType; by size.
     std::unordered_map<std::string, std::unordered_map<std::string, long long>> shares;
@@ -888,6 +1025,45 @@ struct Observer {
         }
     }
 
+    // This step's request as a serialized platoon.v1.StepRequest, into `wire`: the columns
+    // `Session.step` sends (`idm_stepping_s` only with `stepping`, the sumo-idm model's).
+    void encode(const std::string& session_id, unsigned long long step_index, bool stepping) {
+        wire.clear();
+        if (!session_id.empty()) {
+            put_tag(wire, 1, 2);
+            put_varint(wire, session_id.size());
+            wire += session_id;
+        }
+        if (step_index) {
+            put_tag(wire, 2, 0);
+            put_varint(wire, step_index);
+        }
+        put_varints(wire, 3, req_ids);
+        for (int c = 0; c < 4; ++c) put_doubles(wire, 4 + c, req_cols[c]);   // v lv s ll
+        put_varints(wire, 8, req_has);
+        put_varints(wire, 9, ended);
+        for (int c = 4; c < 11; ++c) put_doubles(wire, 6 + c, req_cols[c]);  // allowed … ldecel
+        if (stepping) put_doubles(wire, 20, req_cols[12]);
+        put_doubles(wire, 21, req_cols[11]);                                  // laccel
+    }
+
+    // The server's serialized answer to this step's request, read and checked against it
+    // (BadAnswer before anything is applied).
+    Answer read_answer(const unsigned char* buf, long long len) const {
+        Answer a = parse_answer(buf, len);
+        const size_t n = req_veh.size();
+        auto fits = [&](size_t k, const char* what, bool may_be_empty) {
+            if (k != n && !(may_be_empty && k == 0))
+                throw BadAnswer("the answer has " + std::to_string(k) + " " + what + " for " +
+                                std::to_string(n) + " vehicles");
+        };
+        fits(a.acceleration.size(), "acceleration_mps2", false);
+        fits(a.limited.size(), "limited", true);
+        fits(a.model_weight.size(), "model_weight", true);
+        if (a.limited.empty()) a.limited.assign(n, 0);
+        return a;
+    }
+
     // The server's answer for this step's request (`_run`'s applying loop).
     void apply(const double* acc, const double* weight, const unsigned char* limited) {
         const long long t = steps_seen;
@@ -1236,10 +1412,41 @@ int obs_drive_now(void* p) {
     return o->driving && !o->ctrl.empty() ? 1 : 0;
 }
 
-// The server's answer to this step's request, applied (`weight` may be null: all 1).
-int obs_apply(void* p, const double* acc, const double* weight, const unsigned char* limited) {
+// This step's request serialized as a platoon.v1.StepRequest (after obs_step; `stepping`: with
+// the idm_stepping_s column); its length in `len`.
+const char* obs_req_encode(void* p, const char* session_id, long long session_id_len,
+                           unsigned long long step_index, int stepping, long long* len) {
     auto* o = static_cast<Observer*>(p);
-    return guarded(o, [&] { o->apply(acc, weight, limited); });
+    o->encode(std::string(session_id, session_id_len), step_index, stepping != 0);
+    *len = static_cast<long long>(o->wire.size());
+    return o->wire.data();
+}
+
+// The server's serialized answer (platoon.v1.StepResponse) to this step's request, applied:
+// 0; -2 when it is malformed or does not fit the request (nothing applied; obs_error says
+// why); -1 on a SUMO error. `counts`: step_index, the limited answers, out_of_domain,
+// emergency_braking, new_vehicles, ended_freed.
+int obs_apply_answer(void* p, const char* buf, long long len, long long* counts) {
+    auto* o = static_cast<Observer*>(p);
+    Answer a;
+    try {
+        a = o->read_answer(reinterpret_cast<const unsigned char*>(buf), len);
+    } catch (const BadAnswer& e) {
+        o->error = e.what();
+        return -2;
+    }
+    long long limited = 0;
+    for (unsigned char x : a.limited) limited += x;
+    const long long out[6] = {static_cast<long long>(a.step_index), limited,
+                              static_cast<long long>(a.out_of_domain),
+                              static_cast<long long>(a.emergency_braking),
+                              static_cast<long long>(a.new_vehicles),
+                              static_cast<long long>(a.ended_freed)};
+    std::copy(out, out + 6, counts);
+    return guarded(o, [&] {
+        o->apply(a.acceleration.data(), a.model_weight.empty() ? nullptr : a.model_weight.data(),
+                 a.limited.data());
+    });
 }
 
 // The driven vehicles now in the network (NUL-separated), for handing them back.

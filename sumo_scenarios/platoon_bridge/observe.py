@@ -1,6 +1,8 @@
 """The bridge's loop in compiled code (``observe.cpp``): for a libsumo run, one call per
 simulation step reads SUMO, measures the step and — with a server driving — decides who drives
-each driven vehicle and builds the request; a second call applies the server's answer. The same
+each driven vehicle and builds the request, serialized as the server's protobuf message; a
+second call reads the server's serialized answer and applies it (the gRPC call between passes
+both through as bytes: no Python object per vehicle). The same
 as the Python loop of :func:`platoon_bridge.sumo_rules._run`, which stays the reference
 (``--traci``, ``--observer python``): ``tests/sumo/test_sumo_rules.py`` (``CompiledObserver``)
 holds both to the same summary, SUMO alone and with a server driving.
@@ -189,12 +191,19 @@ def load() -> ctypes.CDLL:
     lib.obs_ended.argtypes = [c_void_p]
     lib.obs_drive_now.restype = c_int
     lib.obs_drive_now.argtypes = [c_void_p]
-    lib.obs_apply.restype = c_int
-    lib.obs_apply.argtypes = [c_void_p, P(c_double), P(c_double), P(ctypes.c_ubyte)]
+    lib.obs_req_encode.restype = P(ctypes.c_char)
+    lib.obs_req_encode.argtypes = [c_void_p, ctypes.c_char_p, c_ll, ctypes.c_ulonglong, c_int,
+                                   P(c_ll)]
+    lib.obs_apply_answer.restype = c_int
+    lib.obs_apply_answer.argtypes = [c_void_p, ctypes.c_char_p, c_ll, P(c_ll)]
     lib.obs_lost.restype = c_int
     lib.obs_lost.argtypes = [c_void_p]
     _LIB = lib
     return lib
+
+
+class BadAnswer(ValueError):
+    """The server's serialized answer cannot be read or does not fit the request."""
 
 
 def _nul(names) -> tuple[bytes, int]:
@@ -296,8 +305,9 @@ class Observer:
         return ctypes.string_at(ptr, n.value).decode().split("\0")[:-1]
 
     def request(self) -> tuple[list[str], list[int], dict, list[int]]:
-        """This step's request: (SUMO ids, proto ids, the columns by COLUMNS' names and
-        ``has``, the ended proto ids)."""
+        """This step's request as Python lists: (SUMO ids, proto ids, the columns by COLUMNS'
+        names and ``has``, the ended proto ids) — what :meth:`encoded` serializes (the loop
+        sends those bytes; the tests compare them with protobuf's)."""
         lib, p = self.lib, self.ptr
         n = lib.obs_req_size(p)
         cols = {name: lib.obs_req_col(p, k)[:n] if n else [] for k, name in enumerate(self.COLUMNS)}
@@ -307,15 +317,39 @@ class Observer:
         ended = lib.obs_ended(p)[:m] if m else []
         return self._names(lib.obs_req_names), ids, cols, ended
 
-    def apply(self, acceleration, model_weight, limited) -> None:
-        """The server's answer (its columns, parallel to the request) applied."""
-        n = len(acceleration)
-        c_double, c_ubyte = ctypes.c_double, ctypes.c_ubyte
-        acc = (c_double * max(1, n))(*acceleration)
-        w = (c_double * max(1, n))(*model_weight) if model_weight else None
-        lim = (c_ubyte * max(1, n))(*limited)   # (bools are 0 and 1)
-        if self.lib.obs_apply(self.ptr, acc, w, lim) != 0:
+    def request_size(self) -> int:
+        """How many vehicles this step's request holds."""
+        return self.lib.obs_req_size(self.ptr)
+
+    def request_names(self) -> list[str]:
+        """The SUMO ids of this step's request, in its order."""
+        return self._names(self.lib.obs_req_names)
+
+    def encoded(self, stepping: bool):
+        """``encode(session_id, step_index)`` for ``Session.step_encoded``: this step's request
+        serialized as a ``StepRequest`` (``stepping``: with the sumo-idm model's
+        ``idm_stepping_s``) — the same bytes protobuf writes for :meth:`request`'s columns."""
+        def encode(session_id: str, step_index: int) -> bytes:
+            sid = session_id.encode()
+            n = ctypes.c_longlong()
+            ptr = self.lib.obs_req_encode(self.ptr, sid, len(sid), step_index, int(stepping),
+                                          ctypes.byref(n))
+            return ctypes.string_at(ptr, n.value)
+        return encode
+
+    def apply_answer(self, answer: bytes) -> dict:
+        """The server's answer (a ``StepResponse``'s bytes) read and applied; its counts
+        (``step_index``, ``limited``, ``out_of_domain``, ``emergency_braking``,
+        ``new_vehicles``, ``ended_freed``). :class:`BadAnswer` when it is malformed or does not
+        fit the request (nothing applied)."""
+        counts = (ctypes.c_longlong * 6)()
+        rc = self.lib.obs_apply_answer(self.ptr, answer, len(answer), counts)
+        if rc == -2:
+            raise BadAnswer(self.lib.obs_error(self.ptr).decode(errors="replace"))
+        if rc != 0:
             raise RuntimeError(self.lib.obs_error(self.ptr).decode(errors="replace"))
+        return dict(zip(("step_index", "limited", "out_of_domain", "emergency_braking",
+                         "new_vehicles", "ended_freed"), counts))
 
     def ctrl_names(self) -> list[str]:
         return self._names(self.lib.obs_ctrl_names)

@@ -55,7 +55,7 @@ from pathlib import Path
 
 from .client import IdMap, Session
 from .controller import ServerDriver
-from .errors import UsageError
+from .errors import ServerAnswerInvalid, UsageError
 from .scenario import (FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES,
                        SPEED_TOLERANCE, STOP_BELOW,
                        ScenarioResult, _cfg_value, _loop_offsets, _Types, change_size_bin,
@@ -486,8 +486,11 @@ def _compiled_loop(sumo, res: ScenarioResult, obs, driver: ServerDriver, session
     which stays the reference): per step one call reads SUMO, measures and, where a server
     drives (``session``), builds the request; the server answers; one call applies the
     answer. Without a session it only measures."""
+    from .observe import BadAnswer
     S = sumo.t.simulation
     res.observer = "compiled"
+    if session is not None:
+        encode = obs.encoded(stepping=session.model.kind == "sumo-idm")
     t0 = time.perf_counter()
     try:
         while (times := _next_step(sumo, S, end)) is not None:
@@ -495,25 +498,28 @@ def _compiled_loop(sumo, res: ScenarioResult, obs, driver: ServerDriver, session
             res.steps += 1
             with sumo.guard("reading the simulation"):
                 events = obs.step()
-                drive = obs.drive_now()
-                names, ids, cols, ended = obs.request() if drive else ([], [], {}, [])
+                n = obs.request_size() if obs.drive_now() else 0
             _take_events(res, events, log)
             t_call = time.perf_counter()
             t_apply = None
-            if drive and ids:
-                # (the driven vehicles to hand back are listed only if the server is lost)
-                r = driver.step(names, ids, cols["v"], cols["lv"], cols["s"], cols["ll"],
-                                cols["has"], ended, hand_back=obs.ctrl_names,
-                                drop_in=_drop_in(cols, cols["stepping"]
-                                                 if session.model.kind == "sumo-idm" else None))
-                if r is None:
+            if n:
+                # The request and the answer pass through as bytes (observe.cpp writes and
+                # reads them); the SUMO ids and the driven vehicles to hand back are listed only
+                # for an error or a lost server.
+                answer = driver.step_encoded(encode, obs.request_names, hand_back=obs.ctrl_names)
+                if answer is None:
                     res.server_lost = driver.lost
                     with sumo.guard("handing vehicles back to SUMO"):
                         obs.lost()
                     continue
                 t_apply = time.perf_counter()
-                with sumo.guard("applying the speeds"):
-                    obs.apply(r.acceleration, r.model_weight, r.limited)
+                try:
+                    with sumo.guard("applying the speeds"):
+                        c = obs.apply_answer(answer)
+                except BadAnswer as e:
+                    raise ServerAnswerInvalid(session.step_index - 1, obs.request_names(),
+                                              str(e)) from None
+                session.counted(n, c["limited"], c["out_of_domain"], c["emergency_braking"])
             t_done = time.perf_counter()
             t_apply = t_apply or t_done
             res.phase_s.append((t_read - t_step, t_call - t_read, t_apply - t_call,

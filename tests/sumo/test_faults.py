@@ -24,11 +24,12 @@ def free_port() -> int:
 
 
 class KillServerAtCall:
-    """Kills the real server process (SIGKILL) just before the N-th Step call."""
+    """Kills the real server process (SIGKILL) just before the N-th Step call (``Session._call``:
+    every Step, built by protobuf or serialized by the compiled loop)."""
 
     def __init__(self, srv: LocalServer, n: int):
         self.srv, self.n, self.calls = srv, n, 0
-        self.orig = Session.step
+        self.orig = Session._call
 
     def __enter__(self):
         hook = self
@@ -39,11 +40,11 @@ class KillServerAtCall:
                 hook.srv.kill()
             return hook.orig(session, *a, **k)
 
-        Session.step = step
+        Session._call = step
         return self
 
     def __exit__(self, *exc):
-        Session.step = self.orig
+        Session._call = self.orig
 
 
 class Faults(unittest.TestCase):

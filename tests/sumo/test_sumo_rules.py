@@ -5,6 +5,7 @@ priority junctions; and the share accounting on scenarios with a known answer.""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -196,6 +197,82 @@ class CompiledObserver(unittest.TestCase):
         with LocalServer(model="sumo-idm", binary=binary()) as srv:
             s = self.same(scenario.resolve_config("crossing"), ["*"], 300, server=srv)
             self.assertGreater(s["commanded_vehicle_steps"], 1000)
+
+    def test_the_request_is_what_protobuf_writes_and_a_bad_answer_applies_nothing(self):
+        # The compiled loop sends the request and reads the answer as bytes (observe.cpp): each
+        # step's bytes must be protobuf's own serialization of the request's columns (every
+        # field: ended ids, the drop-in columns, sumo-idm's stepping). A malformed answer, or
+        # one that does not fit the request, is refused before anything is applied: a run
+        # offered one at every step, then the true one, is the run without them.
+        from unittest import mock
+        from platoon_bridge import observe, scenario, stubs, sumo_rules
+        from platoon_bridge.client import Client
+        pb2, _ = stubs.load()
+        encoded, apply_answer = observe.Observer.encoded, observe.Observer.apply_answer
+        seen = {"steps": 0, "ended": 0, "stepping": 0, "refused": set()}
+
+        def checked_encoded(obs, stepping):
+            encode = encoded(obs, stepping)
+
+            def check(session_id, step_index):
+                wire = encode(session_id, step_index)
+                names, ids, cols, ended = obs.request()
+                req = pb2.StepRequest(
+                    session_id=session_id, step_index=step_index, vehicle_ids=ids,
+                    speed_mps=cols["v"], leader_speed_mps=cols["lv"], spacing_m=cols["s"],
+                    leader_length_m=cols["ll"], has_leader=cols["has"], ended_ids=ended,
+                    **sumo_rules._drop_in(cols, cols["stepping"] if stepping else None))
+                self.assertEqual(wire, req.SerializeToString())
+                self.assertEqual(obs.request_names(), names)
+                seen["steps"] += 1
+                seen["ended"] += bool(ended)
+                seen["stepping"] += stepping
+                return wire
+            return check
+
+        def offered_bad_first(obs, answer):
+            n = obs.request_size()
+            one = pb2.StepResponse(acceleration_mps2=[0.5]).SerializeToString()
+            short = pb2.StepResponse(acceleration_mps2=[0.5] * n,
+                                     limited=[False] * (n + 1)).SerializeToString()
+            for case, bad, why in (("cut", answer[:-3], "truncated"),
+                                   ("wire type", b"\x0f", "wire type 7"),
+                                   ("too few", one, f"1 acceleration_mps2 for {n} vehicles"),
+                                   ("too many", short, f"{n + 1} limited for {n} vehicles")):
+                if n == 1 and case == "too few":
+                    continue
+                with self.assertRaises(observe.BadAnswer) as e:
+                    apply_answer(obs, bad)
+                self.assertIn(why, str(e.exception))
+                seen["refused"].add(case)
+            return apply_answer(obs, answer)
+
+        def run(model, cfg, patched):
+            with LocalServer(model=model, binary=binary()) as srv:
+                client = Client(srv.address).connect()
+                session = client.open_session(scenario.step_length(cfg), drop_in=True,
+                                              simulator_keeps_safety=True)
+                try:
+                    with (mock.patch.multiple(observe.Observer, encoded=checked_encoded,
+                                              apply_answer=offered_bad_first)
+                          if patched else contextlib.nullcontext()):
+                        res = scenario.run(cfg, session, ["*"], 200, observer="compiled",
+                                           log=lambda m: None)
+                finally:
+                    session.close()
+                    client.close()
+            s = scenario.summary(res)
+            s.pop("timing")
+            return s
+
+        for model, name in ((DROP_IN_MODEL, "arterial"), ("sumo-idm", "crossing")):
+            with self.subTest(model):
+                cfg = scenario.resolve_config(name)
+                self.assertEqual(run(model, cfg, True), run(model, cfg, False))
+        self.assertGreater(seen["steps"], 300)
+        self.assertGreater(seen["ended"], 10)
+        self.assertGreater(seen["stepping"], 100)
+        self.assertEqual(len(seen["refused"]), 4)
 
     def test_without_a_usable_cache_python_measures_or_compiled_is_an_error(self):
         # A cache folder that cannot be made (below a file): `auto` measures in Python and says
