@@ -350,6 +350,15 @@ class NullTest(unittest.TestCase):
         s = r["bridge_summary"]
         self.assertGreater(s["learned_vehicle_steps"], s["observed_vehicle_steps"] / 2)
 
+    def test_null_on_the_rest_of_the_shipped_suite(self):
+        # Signals (arterial), merges at a lane drop with and without trucks, a speed limit that
+        # changes. (The rings have no trips; the on-ramp's waiting time is off by 0.06 s at
+        # seed 1 — SUMO's lane-change speed advice, which TraCI does not show: see
+        # sumo_scenarios/README.md "Still off".)
+        for name in ("arterial", "lanedrop", "lanedrop_mixed", "speedzone"):
+            with self.subTest(name):
+                self.null(Path(name), name)
+
     def test_null_on_the_shipped_offramp(self):
         # Cars cutting across a three-lane freeway to an exit: SUMO's lane changer asks the
         # follower on the target lane to make room one step ahead of the speed it sets, which a
