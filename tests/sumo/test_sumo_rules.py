@@ -43,6 +43,43 @@ def generated(d: Path, period: str, *netgenerate: str) -> Path:
     return cfg
 
 
+def on_ramp(d: Path) -> Path:
+    """A freeway on-ramp in ``d`` (netconvert from plain XML): a two-lane main road, a one-lane
+    ramp joining it as the right lane of a 250 m three-lane section, which then drops back to
+    two lanes; random arrivals of SUMO's default vType, 3,000 veh/h on the main road and 600
+    veh/h on the ramp, 900 s of demand in a 1,200 s run at 0.5 s steps. Returns the .sumocfg."""
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "n.nod.xml").write_text(
+        '<nodes><node id="a" x="0" y="0"/><node id="b" x="1200" y="0"/>'
+        '<node id="c" x="1450" y="0"/><node id="d" x="2600" y="0"/>'
+        '<node id="r" x="700" y="-150"/></nodes>')
+    (d / "n.edg.xml").write_text(
+        '<edges><edge id="ab" from="a" to="b" numLanes="2" speed="27.78"/>'
+        '<edge id="rb" from="r" to="b" numLanes="1" speed="22.22"/>'
+        '<edge id="bc" from="b" to="c" numLanes="3" speed="27.78"/>'
+        '<edge id="cd" from="c" to="d" numLanes="2" speed="27.78"/></edges>')
+    (d / "n.con.xml").write_text(
+        '<connections><connection from="ab" to="bc" fromLane="0" toLane="1"/>'
+        '<connection from="ab" to="bc" fromLane="1" toLane="2"/>'
+        '<connection from="rb" to="bc" fromLane="0" toLane="0"/></connections>')
+    p = subprocess.run(["netconvert", "-n", "n.nod.xml", "-e", "n.edg.xml", "-x", "n.con.xml",
+                        "-o", "net.net.xml", "--no-warnings"], cwd=d, capture_output=True,
+                       text=True)
+    assert p.returncode == 0, p.stderr
+    (d / "routes.xml").write_text(
+        '<routes><route id="main" edges="ab bc cd"/><route id="ramp" edges="rb bc cd"/>'
+        '<flow id="m" route="main" begin="0" end="900" probability="0.833" departLane="best" '
+        'departSpeed="max"/><flow id="q" route="ramp" begin="0" end="900" probability="0.167" '
+        'departLane="best" departSpeed="max"/></routes>')
+    cfg = d / "run.sumocfg"
+    cfg.write_text("""<configuration>
+    <input><net-file value="net.net.xml"/><route-files value="routes.xml"/></input>
+    <time><begin value="0"/><end value="1200"/><step-length value="0.5"/></time>
+</configuration>
+""")
+    return cfg
+
+
 def straight_road(d: Path, length_m: int, speed: str) -> None:
     """``d``/net.net.xml: one straight one-lane edge ``ab`` of ``length_m`` m at ``speed`` m/s."""
     d.mkdir(parents=True, exist_ok=True)
@@ -339,6 +376,15 @@ class NullTest(unittest.TestCase):
         self.null(generated(tmpdir("null-prio-net"), "1.0", "--rand", "--rand.iterations", "40",
                             "--seed", "5", "--default.lanenumber", "1", "--default.speed", "16.67",
                             "--default-junction-type", "priority"), "priority")
+
+    def test_null_on_a_generated_on_ramp(self):
+        # Merging traffic: SUMO's lane changer asks vehicles on the main road to make room and
+        # the merging ones to adapt (speed advice TraCI does not show; the bridge leaves the
+        # followers of blinking vehicles to SUMO). Holds here; the shipped, denser on-ramp's
+        # waiting time does not (sumo_scenarios/README.md "Still off").
+        r = self.null(on_ramp(tmpdir("null-onramp-net")), "generated on-ramp")
+        self.assertGreater(r["bridge_summary"]["learned_vehicle_steps"],
+                           r["bridge_summary"]["observed_vehicle_steps"] / 2)
 
     def test_null_on_the_shipped_crossing(self):
         # An unsignalised priority crossing whose turning and crossing cars getLeader answers
