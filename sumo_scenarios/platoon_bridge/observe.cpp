@@ -1080,12 +1080,19 @@ struct Observer {
             // The spacing the model sees: every leader as a car of the model's reference
             // length at its true bumper gap.
             const double sp = req_cols[2][i] - req_cols[3][i] + d.no_leader_length;
-            if (share == "out_of_domain" && sp > d.reach_m) share = "free_road";
+            // Beyond the model's interaction range at this speed: a free road.
+            bool far = false;
+            if (share == "out_of_domain" && d.has_domain) {
+                const Range r = spacing_at(v);
+                far = sp > r.high + r.margin;
+            }
+            if (far) share = "free_road";
             auto& counts = shares[veh.type];
             if (counts.empty())   // a vType's first step: every share present (dict.fromkeys)
                 for (const char* s0 : {"learned", "blended", "out_of_domain", "free_road", "approach"})
                     counts.emplace(s0, 0);
             ++counts[share];
+            if (far && sp <= d.reach_m) ++counts["free_road:far_leader"];   // scenario.FAR_LEADER
             if (d.has_domain && (share == "blended" || share == "out_of_domain"))
                 ++counts[share + ":" + limiting_input(v, lv, sp)];
             if (!sumo_drives.empty()) {

@@ -47,6 +47,9 @@ FAIL_ON = ("collision", "speed-limit", "red-light", "emergency-braking", "telepo
 # approaching a junction or a stop, behind a junction's foe, making room for a lane change, or
 # in a merge.
 SHARES = ("learned", "blended", "out_of_domain", "free_road", "approach")
+# The share counts' key for the free-road steps whose leader was beyond the model's interaction
+# range at the vehicle's speed but within its farthest reach at any speed.
+FAR_LEADER = "free_road:far_leader"
 # How much SUMO changed a commanded speed, m/s (|resulting − commanded|), the bins' upper bounds:
 # under 0.01 m/s is rounding and SUMO's own integration, 0.01–0.1 a nudge, 0.1–1 a bound that
 # matters, beyond 1 m/s SUMO overruled the model.
@@ -86,6 +89,14 @@ def interaction_range(ranges: dict) -> float:
     weight, at any speed (the server's ``OperatingDomain::interaction_range_m``)."""
     reach = [ranges["spacing"]] + [r for _, r in ranges.get("spacing_by_speed", ())]
     return max(high + margin for _, high, margin in reach)
+
+
+def interaction_range_at(ranges: dict, v: float) -> float:
+    """The model's interaction range at speed ``v`` (m): the farthest spacing at which its domain
+    gives it any weight at that speed, whatever Δv (the server's
+    ``OperatingDomain::interaction_range_at_m``); at most ``interaction_range``."""
+    _, high, margin = spacing_range_at(ranges, v)
+    return high + margin
 
 
 def spacing_range_at(ranges: dict, v: float) -> tuple[float, float, float]:
@@ -412,8 +423,11 @@ def summary(res: ScenarioResult) -> dict:
 def _share_summary(res: ScenarioResult) -> dict:
     """Who drove the driven vehicle-steps (those the server answered), partitioned: the learned
     model at full weight, blended with the fallback, the fallback alone with a leader (outside
-    the model's domain), a free road (no leader within the model's interaction range: SUMO's own
-    model without one within 250 m, else the server's free-road law), SUMO's own model
+    the model's domain), a free road (no leader within the model's interaction range at the
+    vehicle's speed: SUMO's own model without one within 250 m, else the server's free-road law;
+    ``free_road_far_leader_vehicle_steps`` of them had a leader within the range at some other
+    speed, the farthest band's: outside the domain by the accounting before 2026-12-24), SUMO's
+    own model
     approaching a junction
     or a stop or in a merge;
     and how often the safety layer changed a commanded speed — SUMO (its safe speed, limits
@@ -428,6 +442,7 @@ def _share_summary(res: ScenarioResult) -> dict:
     for tid, c in sorted(res.shares.items()):
         ch = res.sumo_changed_by_vtype.get(tid, {})
         by_type[tid] = {**{f"{k}_vehicle_steps": c.get(k, 0) for k in SHARES},
+                        "free_road_far_leader_vehicle_steps": c.get(FAR_LEADER, 0),
                         "safety_changed_vehicle_steps": (sum(ch.values())
                                                          + c.get("server_limited", 0)),
                         "server_limited_vehicle_steps": c.get("server_limited", 0),
@@ -437,6 +452,8 @@ def _share_summary(res: ScenarioResult) -> dict:
     return {
         "driven_vehicle_steps": sum(total.values()),
         **{f"{k}_vehicle_steps": total[k] for k in SHARES},
+        "free_road_far_leader_vehicle_steps": sum(c.get(FAR_LEADER, 0)
+                                                  for c in res.shares.values()),
         # Which input left the domain most, for the blended and the outside-the-domain steps.
         "blended_by_input": by_input["blended"],
         "out_of_domain_by_input": by_input["out_of_domain"],
@@ -465,6 +482,14 @@ def left_by(s: dict) -> str:
     return "/".join(f"{100.0 * c / total:.0f}" for c in by) if total else ""
 
 
+def learned_of_in_range(s: dict) -> str:
+    """Of summary ``s``'s vehicle-steps the server drove behind a leader within the model's
+    interaction range (learned + blended + outside the domain), the % at full weight, as "83"
+    ("" when there are none)."""
+    n = sum(s.get(f"{k}_vehicle_steps") or 0 for k in ("learned", "blended", "out_of_domain"))
+    return f"{100.0 * s['learned_vehicle_steps'] / n:.0f}" if n else ""
+
+
 def changed_by_at_least(s: dict, mps: float) -> int | None:
     """Of summary ``s``'s commands, how many SUMO changed by ``mps`` or more: the bins of
     ``change_size_bin`` whose lower bound is at least ``mps`` (one of CHANGE_SIZES_MPS); None
@@ -488,8 +513,10 @@ def shares_line(s: dict) -> str:
     big = f" ({100.0 * big / cmd:.1f} % by 0.1 m/s or more)" if cmd and big is not None else ""
     left = left_by(s)
     left = f" (left by v/Δv/s: {left} %)" if left else ""
-    return (f"learned {pct['learned']:.1f} %, blended {pct['blended']:.1f} %, outside the "
-            f"domain {pct['out_of_domain']:.1f} %{left}, free road (SUMO) {pct['free_road']:.1f} %, "
+    in_range = learned_of_in_range(s)
+    in_range = f" ({in_range} % of those with a leader in its range)" if in_range else ""
+    return (f"learned {pct['learned']:.1f} %{in_range}, blended {pct['blended']:.1f} %, outside "
+            f"the domain {pct['out_of_domain']:.1f} %{left}, free road {pct['free_road']:.1f} %, "
             f"approach (SUMO) {pct['approach']:.1f} % of {n} driven vehicle-steps; the safety layer "
             f"changed {changed:.1f} % of {cmd} commands{big}")
 

@@ -64,8 +64,9 @@ def _shares(s: dict) -> str:
     vehicle-steps, and the % of commands SUMO changed (at all / by 0.1 m/s or more)."""
     n = s.get("driven_vehicle_steps") or 0
     if not n:
-        return "- | - | - | - | - | - | -"
+        return "- | - | - | - | - | - | - | -"
     cells = [f"{100.0 * s[f'{k}_vehicle_steps'] / n:.0f}" for k in scenario.SHARES]
+    cells.append(scenario.learned_of_in_range(s) or "-")
     cmd = s.get("commanded_vehicle_steps") or 0
     big = scenario.changed_by_at_least(s, 0.1)
     cells.append(f"{100.0 * s['safety_changed_vehicle_steps'] / cmd:.0f} / "
@@ -160,20 +161,22 @@ def merge(a, names: list[str]) -> int:
         rows.append(_row(name, "SUMO (vType's model)", sumo))
         verdict = ", ".join(f"{c} {'ok' if ok else 'FAILED'}" + (f" ({d})" if d and c not in SAFETY else "")
                             for c, ok, d in cs)
-        rows.append(f"| {name} | checks | {verdict} |||||||||||||||||")
+        rows.append(f"| {name} | checks | {verdict} ||||||||||||||||||")
     head = ("| scenario | driver | mean speed m/s | free-flow speed m/s | max flow veh/h | speed sd "
             "m/s | collisions | teleports | emergency brakings | speed-limit violations | "
             "red-light violations | min bumper gap m | learned % | blended % | outside the "
-            "domain % | free road % | approach % | SUMO changed % (any / ≥ 0.1 m/s) | domain left by "
+            "domain % | free road % | approach % | learned % of the leader-in-range steps | SUMO changed % (any / ≥ 0.1 m/s) | domain left by "
             "v/Δv/s % |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     md = ("Drop-in suite: the vehicles of the marked vTypes driven by the server (learned) and by "
           "SUMO's own model, same scenario and seed. Measures over every vehicle (mean speed, "
           "speed sd, flow) or over the marked vTypes (the rest). Shares, of the driven "
           "vehicle-steps: the learned model at full weight, blended with the fallback, the "
           "fallback alone behind a leader outside the model's domain, a free road (no leader within "
-          "the model's interaction range) and SUMO's own model approaching a junction or a "
-          "stop, behind a junction's foe, making room for a lane change or in a merge; SUMO "
+          "the model's interaction range at the vehicle's speed) and SUMO's own model approaching "
+          "a junction or a stop, behind a junction's foe, making room for a lane change or in a "
+          "merge; learned % of the leader-in-range steps: learned over learned + blended + outside "
+          "the domain; SUMO "
           "changed: commanded speeds SUMO lowered or bounded (its safe speed, limits ahead, "
           "lane-change cooperation), at all and by 0.1 m/s or "
           "more (most smaller changes are standing cars' creep that SUMO holds at 0); domain left by: of the blended and "

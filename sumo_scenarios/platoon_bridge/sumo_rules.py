@@ -56,12 +56,12 @@ from pathlib import Path
 from .client import IdMap, Session
 from .controller import ServerDriver
 from .errors import ServerAnswerInvalid, UsageError
-from .scenario import (FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED, SHARES,
-                       SPEED_TOLERANCE, STOP_BELOW,
+from .scenario import (FAR_LEADER, FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED,
+                       SHARES, SPEED_TOLERANCE, STOP_BELOW,
                        ScenarioResult, _cfg_value, _loop_offsets, _Types, change_size_bin,
                        column_max,
-                       domain_ranges, interaction_range, limiting_input, measure_step, run_end,
-                       vtype_steppings)
+                       domain_ranges, interaction_range, interaction_range_at, limiting_input,
+                       measure_step, run_end, vtype_steppings)
 from .sim import NEUTRAL_FLAGS, Sumo
 
 # SUMO's vehicle classes that are no road vehicles: ``--vtypes '*'`` leaves their vTypes to SUMO
@@ -1023,17 +1023,21 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     # the model's reference length at its true bumper gap
                     # (Situation::model_input), and its domain weight is of that spacing.
                     sp = sp - ll + no_leader_length
-                    if share == "out_of_domain" and sp > reach_m:
-                        # A leader beyond the model's interaction range: a free road (the
-                        # server's fallback drives it, IDM's free-road law with the far leader's
-                        # small interaction term; handing it to SUMO's own model instead broke
-                        # the crossing's braking test: Krauss brakes late and handed vehicles
-                        # over too close to stop within decel).
+                    far = (share == "out_of_domain" and ranges is not None
+                           and sp > interaction_range_at(ranges, v))
+                    if far:
+                        # A leader beyond the model's interaction range at this speed: a free
+                        # road (the server's fallback drives it, IDM's free-road law with the
+                        # far leader's small interaction term; handing it to SUMO's own model
+                        # instead broke the crossing's braking test: Krauss brakes late and
+                        # handed vehicles over too close to stop within decel).
                         share = "free_road"
                     counts = shares.get(type_of[name])
                     if counts is None:
                         counts = shares[type_of[name]] = dict.fromkeys(SHARES, 0)
                     counts[share] += 1
+                    if far and sp <= reach_m:
+                        counts[FAR_LEADER] = counts.get(FAR_LEADER, 0) + 1
                     if ranges is not None and share in ("blended", "out_of_domain"):
                         key = f"{share}:{limiting_input(ranges, v, lv, sp)}"
                         counts[key] = counts.get(key, 0) + 1

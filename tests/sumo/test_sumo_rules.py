@@ -604,6 +604,36 @@ class Shares(unittest.TestCase):
         self.assertLess(t["blended_by_input"].get("spacing", 0), 0.1 * t["learned_vehicle_steps"],
                         t["blended_by_input"])
 
+    def test_a_leader_beyond_the_reach_at_its_speed_is_a_free_road(self):
+        # A driven car 78 m behind a car at its own 6 m/s (a 13 s time headway) on a 6 m/s road.
+        # The default drop-in model's data has no follower at 5–7 m/s farther than about 45 m
+        # behind its leader (the speed band's reach), though it has at 20–25 m/s (its farthest
+        # reach, 115 m). So the leader is beyond the model's range at this speed: a free road
+        # (the server's fallback drives it), counted as a far leader, not outside the domain.
+        card = json.loads((Path(__file__).resolve().parents[2] / "models" / DROP_IN_MODEL
+                           / "model.json").read_text())
+        bands = [b for b in card["domain"]["spacing_by_speed"] if 4.0 <= b["speed_mps"] <= 8.0]
+        self.assertTrue(bands, "the premise: bands around 6 m/s")
+        for b in bands:
+            self.assertLess(b["spacing_m"]["high"] + b["spacing_m"]["margin"], 70.0, b)
+        cfg = one_lane("far-leader", 2000, "6",
+                       '<vType id="slow" sigma="0" speedDev="0"/>'
+                       '<vType id="car" sigma="0" speedDev="0">'
+                       '<param key="platoon.driven" value="true"/></vType><route id="r" edges="ab"/>'
+                       '<vehicle id="lead" type="slow" route="r" depart="0" departSpeed="6"/>'
+                       '<vehicle id="f" type="car" route="r" depart="13" departSpeed="6"/>', 250)
+        out = tmpdir("far-leader-out")
+        p = with_drop_in_server("scenario", "--config", cfg, "--out", str(out))
+        self.assertEqual(p.returncode, 0, p.stderr[-3000:])
+        t = json.loads((out / "summary.json").read_text())
+        print(f"\nfar leader: {p.stdout.strip()}", file=sys.stderr)
+        n = t["driven_vehicle_steps"]
+        self.assertGreater(n, 400)
+        self.assertEqual(t["free_road_vehicle_steps"], n)
+        self.assertEqual(t["free_road_far_leader_vehicle_steps"], n)
+        self.assertEqual(t["shares_by_vtype"]["car"]["free_road_far_leader_vehicle_steps"], n)
+        self.assertEqual(t["out_of_domain_vehicle_steps"], 0)
+
     def test_every_vtype_means_every_road_vtype(self):
         # `--vtypes '*'` (compare and null on a network nobody marked) drives the road vTypes;
         # a tram's is left to SUMO's own model, and the summary says so.
@@ -649,7 +679,8 @@ class LimitingInput(unittest.TestCase):
         self.assertEqual(limiting_input(r, 20.0, 14.0, 60.0), "speed")     # all 0: the first
 
     def test_the_spacing_range_is_the_one_at_the_speed(self):
-        from platoon_bridge.scenario import interaction_range, limiting_input, spacing_range_at
+        from platoon_bridge.scenario import (interaction_range, interaction_range_at,
+                                             limiting_input, spacing_range_at)
         r = {"speed": (0.0, 30.0, 5.0), "delta_v": (-3.0, 3.0, 2.0), "spacing": (6.0, 80.0, 20.0),
              "spacing_by_speed": [(1.0, (2.0, 20.0, 5.0)), (11.0, (10.0, 50.0, 10.0))]}
         self.assertEqual(spacing_range_at(r, 0.0), (2.0, 20.0, 5.0))
@@ -662,8 +693,13 @@ class LimitingInput(unittest.TestCase):
         self.assertEqual(limiting_input(r, 1.0, 1.0, 40.0), "spacing")
         self.assertEqual(limiting_input(r, 11.0, 11.0, 40.0), "speed")   # all inside: the first
         self.assertEqual(interaction_range(r), 100.0)
+        # At a speed, the reach of the range there (a leader beyond it: a free road).
+        self.assertEqual(interaction_range_at(r, 1.0), 25.0)
+        self.assertEqual(interaction_range_at(r, 11.0), 60.0)
+        self.assertAlmostEqual(interaction_range_at(r, 6.0), 42.5)
         del r["spacing_by_speed"]
         self.assertEqual(spacing_range_at(r, 1.0), (6.0, 80.0, 20.0))
+        self.assertEqual(interaction_range_at(r, 1.0), 100.0)
 
 
 if __name__ == "__main__":

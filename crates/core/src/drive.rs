@@ -339,6 +339,18 @@ impl OperatingDomain {
             .fold(self.spacing_m.high + self.spacing_m.margin, f64::max)
     }
 
+    /// The model's interaction range at speed `v` (m/s): the spacing beyond which the domain
+    /// gives the model no weight at that speed, whatever Δv (the upper end plus margin of
+    /// [`OperatingDomain::spacing_at`]). A leader further ahead leaves the vehicle on a free
+    /// road as far as the model is concerned: the recorded drivers at that speed were never
+    /// recorded so far behind a leader (at 5 m/s beyond about 40 m, a time headway of 8 s).
+    /// The share accounting counts such a step as free road; at most
+    /// [`OperatingDomain::interaction_range_m`].
+    pub fn interaction_range_at_m(&self, v: f64) -> f64 {
+        let r = self.spacing_at(v);
+        r.high + r.margin
+    }
+
     /// The model's weight for `input`: the product of the three per-input weights, the spacing's
     /// that of the range at the vehicle's speed ([`OperatingDomain::spacing_at`]); 1 well inside,
     /// 0 outside the margins, continuous everywhere.
@@ -1035,6 +1047,15 @@ mod tests {
             .map(|x| reach(x.spacing_m))
             .fold(reach(d.spacing_m), f64::max);
         assert_eq!(d.interaction_range_m(), farthest);
+        // At a speed, the reach of the range there: 1 m/s reaches 14.9 + 5 m, where the
+        // weight at any Δv ends; no farther than the farthest.
+        assert!((d.interaction_range_at_m(1.0) - 19.9).abs() < 0.01);
+        assert_eq!(w(1.0, 19.9 + 0.01), 0.0);
+        assert!(w(1.0, 19.9 - 0.1) > 0.0);
+        assert_eq!(d.interaction_range_at_m(9.0), reach(fast));
+        for v in [0.0, 2.0, 5.0, 8.0, 30.0] {
+            assert!(d.interaction_range_at_m(v) <= d.interaction_range_m());
+        }
         // Serialised and read back the same; a card without bands reads as none.
         let json = serde_json::to_string(&d).unwrap();
         assert_eq!(serde_json::from_str::<OperatingDomain>(&json).unwrap(), d);
@@ -1042,6 +1063,8 @@ mod tests {
             spacing_by_speed: Vec::new(),
             ..d.clone()
         };
+        // Without bands, the reach is the marginal range's at every speed.
+        assert_eq!(old.interaction_range_at_m(1.0), reach(old.spacing_m));
         let json = serde_json::to_string(&old).unwrap();
         assert!(!json.contains("spacing_by_speed"));
         assert_eq!(

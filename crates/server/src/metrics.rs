@@ -109,8 +109,8 @@ pub struct Metrics {
 
 /// Who answered a drop-in vehicle-step, for [`Metrics::drop_in_steps`]: the model at full
 /// weight, blended with the fallback at its domain's edge, or the fallback alone — on a free road
-/// (no leader or stop point within the model's interaction range,
-/// `OperatingDomain::interaction_range_m`) or behind an obstacle outside the model's domain.
+/// (no leader or stop point within the model's interaction range at the vehicle's speed,
+/// `OperatingDomain::interaction_range_at_m`) or behind an obstacle outside the model's domain.
 /// (What the server answered; the SUMO bridge's summary says which answers it applied.)
 #[derive(Clone, Copy, Debug)]
 pub enum DropInDriver {

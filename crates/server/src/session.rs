@@ -325,12 +325,15 @@ impl Session {
                 model_weight.push(d.model_weight);
                 limited_count += u64::from(d.limited);
                 out_of_domain += u32::from(d.model_weight < 1.0);
-                // A leader (or stop point) beyond the model's interaction range is a free road
-                // (only a step at weight 0 can be one: within the range the model has weight).
+                // A leader (or stop point) beyond the model's interaction range at the
+                // vehicle's speed is a free road (only a step at weight 0 can be one: within
+                // the range the model has weight).
                 let in_range = d.model_weight > 0.0 || {
                     let (input, has_obstacle) = sit.model_input();
                     has_obstacle
-                        && domain.is_none_or(|r| input.spacing.get() <= r.interaction_range_m())
+                        && domain.is_none_or(|r| {
+                            input.spacing.get() <= r.interaction_range_at_m(input.speed.get())
+                        })
                 };
                 by_driver[DropInDriver::of(d.model_weight, in_range) as usize] += 1;
                 emergency += u32::from(d.emergency);
@@ -868,6 +871,61 @@ mod tests {
                 n(DropInDriver::OutOfDomain)
             ],
             [1, 1, 1, 0]
+        );
+    }
+
+    /// With spacing bands the interaction range is the one at the vehicle's speed: 60 m behind
+    /// a leader at 2 m/s is beyond the slow band's 30 + 10 m (a free road) though within the
+    /// fast band's 70 + 10 m; 35 m at 2 m/s is within the slow band's margin (blended); 60 m at
+    /// 25 m/s is inside the fast band (learned); 20 m at 8 m/s behind a standing leader is
+    /// within the reach there, outside the domain by Δv (outside the domain).
+    #[test]
+    fn the_interaction_range_is_the_one_at_the_vehicles_speed() {
+        let range = |low, high, margin| drive::InputRange { low, high, margin };
+        let band = |speed_mps: f64, spacing_m| drive::SpacingBand {
+            speed_mps,
+            speed_low_mps: speed_mps - 3.0,
+            speed_high_mps: speed_mps + 3.0,
+            samples: 1000,
+            spacing_m,
+        };
+        let domain = platoon_core::OperatingDomain {
+            quantile: 0.01,
+            speed_mps: range(0.0, 30.0, 5.0),
+            delta_v_mps: range(-5.0, 5.0, 1.0),
+            spacing_m: range(5.0, 70.0, 10.0),
+            samples: 100,
+            spacing_by_speed: vec![
+                band(2.0, range(5.0, 30.0, 10.0)),
+                band(25.0, range(20.0, 70.0, 10.0)),
+            ],
+        };
+        assert_eq!(domain.interaction_range_m(), 80.0);
+        assert_eq!(domain.interaction_range_at_m(2.0), 40.0);
+        let model = platoon_model::LstmModel::new(
+            "test",
+            Seconds(0.5),
+            platoon_model::Normalizer::IDENTITY,
+            platoon_model::LstmWeights::random(&[8], 3),
+        )
+        .expect("valid model")
+        .with_domain(Some(domain));
+        let mut s = session_of(model, 10);
+        s.opts.drop_in = true;
+        let mut r = request(0, &[1, 2, 3, 4]);
+        r.speed_mps = vec![2.0, 2.0, 25.0, 8.0];
+        r.leader_speed_mps = vec![2.0, 2.0, 25.0, 0.0];
+        r.spacing_m = vec![60.0, 35.0, 60.0, 20.0];
+        s.step(batch(r), Instant::now()).unwrap();
+        let n = |d: DropInDriver| s.metrics.drop_in_steps[d as usize].get();
+        assert_eq!(
+            [
+                n(DropInDriver::FreeRoad),
+                n(DropInDriver::Blended),
+                n(DropInDriver::Learned),
+                n(DropInDriver::OutOfDomain)
+            ],
+            [1, 1, 1, 1]
         );
     }
 
