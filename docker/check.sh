@@ -336,8 +336,8 @@ for k in 0 1; do
 done
 note "suite units 0, 1: $(seconds_since "$t0") s"
 podman run --rm --network none -v "$WORK/kube-out:/out" "$SUMO_IMAGE" suite --merge --scenarios ring \
-    --out /out/suite > "$WORK/suite-merge.log" 2>&1 || { cat "$WORK/suite-merge.log"; fail "suite --merge in the container"; }
-$PY -m platoon_bridge suite --spawn-server int-lstm --scenarios ring --out "$WORK/direct/suite" \
+    --no-wave-check --out /out/suite > "$WORK/suite-merge.log" 2>&1 || { cat "$WORK/suite-merge.log"; fail "suite --merge in the container"; }
+$PY -m platoon_bridge suite --spawn-server int-lstm --scenarios ring --no-wave-check --out "$WORK/direct/suite" \
     > "$WORK/direct-suite.log" 2>&1 || { tail -20 "$WORK/direct-suite.log"; fail "the suite run directly"; }
 rows() { grep '^| ring |' "$1"; }
 [ "$(rows "$WORK/kube-out/suite/suite.md")" = "$(rows "$WORK/direct/suite/suite.md")" ] \

@@ -6,7 +6,7 @@
 #   kubectl apply -f docker/k8s/sweep-job.yaml
 #   kubectl wait --for=condition=complete job/platoon-suite job/platoon-sweep --timeout=2h
 #   # the tables: one more pod on the same claim (or locally on a copy of it)
-#   python3 -m platoon_bridge suite --merge --out /out/suite
+#   python3 -m platoon_bridge suite --merge --no-wave-check --out /out/suite   # int-lstm: README
 #   bash scripts/sweep_generated.sh /out/sweep --merge
 #
 # A unit is one scenario x driver run (the suite: scenario, then learned or SUMO's own model;
@@ -15,7 +15,9 @@
 # suite --list --out X` prints the suite's units (20 for the 10 shipped scenarios), the sweep has
 # 10 (scripts/sweep_generated.sh's header). Every pod computes the same list; a SUMO unit opens no
 # session. The local form is unchanged: `python3 -m platoon_bridge suite --spawn-server int-lstm
-# --out DIR`, `bash scripts/sweep_generated.sh DIR`.
+# --no-wave-check --out DIR`, `bash scripts/sweep_generated.sh DIR`. (The servers serve int-lstm,
+# which SUMO's safe speed holds to uniform flow on the rings: --no-wave-check reports their waves
+# check without failing on it; see README, "In SUMO".)
 apiVersion: batch/v1
 kind: Job
 metadata:

@@ -399,6 +399,12 @@ def parser() -> argparse.ArgumentParser:
     u.add_argument("--seed", type=int, default=42, help="SUMO's seed (default %(default)s; the "
                                                         "same in every shard)")
     _design_args(u)
+    u.add_argument("--no-wave-check", action="store_true",
+                   help="measure and report the rings' waves check, but do not fail on it (for "
+                        "a model that SUMO's safe speed holds to uniform flow on the ring: "
+                        "int-lstm asks to follow closer than the ring's vType allows, and SUMO "
+                        "lowers 94 %% of its commands there; see README, 'In SUMO'). Given "
+                        "with --merge it applies to the merged checks")
     u.add_argument("--out", type=Path, required=True,
                    help="folder for suite.md, suite.json and one folder per run")
     k = u.add_argument_group(

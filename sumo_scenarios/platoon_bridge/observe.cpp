@@ -326,6 +326,11 @@ struct Observer {
     std::vector<unsigned long long> ended;   // proto ids ended since the last request
     std::unordered_map<std::string, std::pair<std::string, std::string>> internal_paths;
     bool internal_paths_read = false;
+    // `_LaneInfo.plain_ahead`'s tables: links into each lane, and per (lane, next edge) the
+    // plain link's target lane and way length (`plain_len` < 0: not plain).
+    std::unordered_map<std::string, int> into;
+    bool into_read = false;
+    std::unordered_map<std::string, std::pair<std::string, double>> plain;
     // This step's request, one entry per driven vehicle (the order of `watched`).
     std::vector<Vehicle*> req_veh;
     std::vector<std::string> req_who;          // "" (the model) or the share SUMO drives
@@ -562,6 +567,46 @@ struct Observer {
                 for (const auto& c : seen) internal_paths.emplace(c, std::make_pair(lane, dst));
             }
         }
+    }
+
+    // `_LaneInfo.plain_ahead`: every link within `reach` m on the route a plain continuation.
+    bool plain_ahead(const std::string& vid, const std::string& lane, double to_end,
+                     double reach) {
+        if (!into_read) {
+            into_read = true;
+            for (const auto& ln : libsumo::Lane::getIDList()) {
+                if (!ln.empty() && ln[0] == ':') continue;
+                for (const auto& c : libsumo::Lane::getLinks(ln)) ++into[c.approachedLane];
+            }
+        }
+        const auto route = libsumo::Vehicle::getRoute(vid);
+        int i = libsumo::Vehicle::getRouteIndex(vid);
+        std::string cur = lane;
+        double dist = to_end;
+        while (i + 1 < static_cast<int>(route.size())) {
+            const std::string key = cur + '\0' + route[i + 1];
+            auto it = plain.find(key);
+            if (it == plain.end()) {
+                std::pair<std::string, double> step{std::string(), -1.0};
+                for (const auto& c : libsumo::Lane::getLinks(cur)) {
+                    if (rpartition_head(c.approachedLane) != route[i + 1]) continue;
+                    const std::string& via = c.approachedInternal;
+                    auto n = into.find(c.approachedLane);
+                    if (c.state == "M" && !via.empty() &&
+                        libsumo::Lane::getInternalFoes(via).empty() && n != into.end() &&
+                        n->second == 1 && !merge_zone(c.approachedLane))
+                        step = {c.approachedLane, facts(via).length + facts(c.approachedLane).length};
+                    break;
+                }
+                it = plain.emplace(key, step).first;
+            }
+            if (it->second.second < 0.0) return false;
+            dist += it->second.second;
+            if (dist >= reach) return true;
+            cur = it->second.first;
+            ++i;
+        }
+        return false;
     }
 
     // `_LaneInfo.on_path`
@@ -913,7 +958,7 @@ struct Observer {
                 who = "free_road";
             } else if (cooperating.count(&veh)) {
                 who = "approach";
-            } else if (f.internal || to_end < reach) {
+            } else if (f.internal || (to_end < reach && !plain_ahead(vid, r.lane, to_end, reach))) {
                 who = "approach";
             } else {
                 const std::string ll_lane = leader_lane();

@@ -152,14 +152,21 @@ def merge(a, names: list[str]) -> int:
         if learned["driven_vehicles"] == 0:
             hard_failures.append(f"{name}: the server drove no vehicle")
         cs = checks(learned, sumo, name)
+        # A skipped check is measured and reported, not enforced (`--no-wave-check`).
+        skipped = {"waves"} if getattr(a, "no_wave_check", False) else set()
         for c, ok, detail in cs:
-            if not ok:
+            if not ok and c not in skipped:
                 hard_failures.append(f"{name}: {c}: {detail}")
         results[name] = {"learned": learned, "sumo": sumo,
-                         "checks": [{"check": c, "passed": ok, "detail": d} for c, ok, d in cs]}
+                         "checks": [{"check": c, "passed": ok, "detail": d,
+                                     "enforced": c not in skipped} for c, ok, d in cs]}
         rows.append(_row(name, f"learned ({learned['model']})", learned))
         rows.append(_row(name, "SUMO (vType's model)", sumo))
-        verdict = ", ".join(f"{c} {'ok' if ok else 'FAILED'}" + (f" ({d})" if d and c not in SAFETY else "")
+
+        def word(c, ok):
+            return ("ok" if ok else "FAILED") if c not in skipped else (
+                "not enforced, " + ("would pass" if ok else "would fail"))
+        verdict = ", ".join(f"{c} {word(c, ok)}" + (f" ({d})" if d and c not in SAFETY else "")
                             for c, ok, d in cs)
         rows.append(f"| {name} | checks | {verdict} ||||||||||||||||||")
     head = ("| scenario | driver | mean speed m/s | free-flow speed m/s | max flow veh/h | speed sd "

@@ -18,7 +18,8 @@ every step). Who drives the step:
 - **SUMO's own vType model** (``setSpeed(id, -1)``): on a free road (no leader within
   ``LOOKAHEAD`` m: the free-road law of every SUMO model); approaching a junction, within the
   distance SUMO plans the approach over (``_planning_distance``: ``MSVehicle::planMoveInternal``
-  plans it from the TraCI speed otherwise, and the foes yield differently); behind a junction's
+  plans it from the TraCI speed otherwise, and the foes yield differently) unless every link
+  within it is a plain continuation (``_LaneInfo.plain_ahead``: no signal, no foe, no merge); behind a junction's
   foe that ``getLeader`` answers as its leader (``_LaneInfo.on_path``); while a vehicle ahead on
   the lane beside it blinks to change into its lane (the nearest follower there, whom SUMO's lane
   changer asks to make room); near a ``<stop>`` or
@@ -241,6 +242,8 @@ class _LaneInfo:
         self.merge: dict[str, bool] = {}
         self.multi: dict[str, bool] = {}
         self.internal: dict[str, tuple[str, str]] | None = None   # see on_path
+        self.into: dict[str, int] | None = None   # links into each lane (see plain_ahead)
+        self.plain: dict[tuple[str, str], tuple[str, float] | None] = {}
 
     def length(self, lane: str) -> float:
         n = self.len.get(lane)
@@ -272,6 +275,48 @@ class _LaneInfo:
                     m = any(ends[j] for j in (i - 1, i, i + 1) if 0 <= j < n)
             self.merge[lane] = m
         return m
+
+    def plain_ahead(self, V, vid: str, lane: str, to_end: float, reach: float) -> bool:
+        """Whether every link the vehicle meets within ``reach`` m on its route (``to_end``:
+        the rest of its lane) is a plain continuation: a priority link (state ``M``: no signal,
+        no sign to yield at) whose way through the junction crosses or merges with no other
+        (``getInternalFoes`` of its internal lane empty), the only link into its target lane,
+        and that lane not a merge's (:meth:`merge_zone`). SUMO's junction model has nobody to
+        weigh there, so the model may drive on (measured: the null test holds either way, and on
+        SUMO's A10 motorway SUMO drove 29.6 % of the vehicle-steps, now 20.8 %). Where the route
+        ends within ``reach`` m, a lane does not continue on the route, or a link is not plain:
+        False (SUMO drives the approach)."""
+        if self.into is None:
+            self.into = {}
+            for ln in self.L.getIDList():
+                if ln[:1] != ":":
+                    for c in self.L.getLinks(ln):
+                        self.into[c[0]] = self.into.get(c[0], 0) + 1
+        route = V.getRoute(vid)
+        i = V.getRouteIndex(vid)
+        cur, dist = lane, to_end
+        while i + 1 < len(route):
+            key = (cur, route[i + 1])
+            step = self.plain.get(key, False)
+            if step is False:
+                step = None   # (the link's target lane, the way's length), None: not plain
+                for c in self.L.getLinks(cur):
+                    to, via, state = c[0], c[4], c[5]   # TraCIConnection's fields
+                    if to.rpartition("_")[0] == route[i + 1]:
+                        # (without internal lanes, a network built with --no-internal-links,
+                        # the foes cannot be told: not plain)
+                        if (state == "M" and via and not self.L.getInternalFoes(via)
+                                and self.into.get(to, 0) == 1 and not self.merge_zone(to)):
+                            step = (to, self.length(via) + self.length(to))
+                        break
+                self.plain[key] = step
+            if step is None:
+                return False
+            dist += step[1]
+            if dist >= reach:
+                return True
+            cur, i = step[0], i + 1
+        return False
 
     def on_path(self, V, vid: str, lane: str, leader_lane: str) -> bool:
         """Whether ``leader_lane`` (not ``lane``, the vehicle's own) lies on the vehicle's way:
@@ -979,7 +1024,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     who.append("free_road")
                 elif vid in cooperating:
                     who.append("approach")   # making room for a lane change: SUMO's lane changer
-                elif internal or to_end < reach:
+                elif internal or (to_end < reach
+                                  and not lanes.plain_ahead(V, vid, lane, to_end, reach)):
                     who.append("approach")   # a junction
                 elif (lead_lane := (sub.get(lead[0], {}).get(K_LANE)
                                     or V.getLaneID(lead[0]))) != lane and not lanes.on_path(

@@ -76,6 +76,28 @@ class SuiteShards(unittest.TestCase):
         self.assertEqual(without_timing(json.loads((out / "suite.json").read_text())),
                          without_timing(json.loads((plain / "suite.json").read_text())))
 
+    def test_no_wave_check_reports_the_waves_without_failing_on_them(self):
+        # int-lstm on the ring (60 s): SUMO's safe speed holds it to uniform flow, so its waves
+        # check fails. Merged from the same folders, it fails the suite (exit 1) without the
+        # flag, and with it the check is still measured and written (passed false, not
+        # enforced) while the suite passes on the rest.
+        out = tmpdir("suite-waves")
+        p = self.suite("--server", self.srv.address, "--out", str(out))
+        self.assertIn(p.returncode, (0, 1), p.stderr)
+        waves = {c["check"]: c for c in
+                 json.loads((out / "suite.json").read_text())["ring"]["checks"]}["waves"]
+        self.assertFalse(waves["passed"], f"the premise: no waves in 60 s ({waves['detail']})")
+        self.assertEqual(p.returncode, 1, p.stdout)
+        self.assertIn("ring: waves: speed sd", p.stdout)
+        m = self.suite("--merge", "--no-wave-check", "--out", str(out))
+        self.assertEqual(m.returncode, 0, m.stdout + m.stderr)
+        checks = json.loads((out / "suite.json").read_text())["ring"]["checks"]
+        waves = {c["check"]: c for c in checks}["waves"]
+        self.assertFalse(waves["passed"])
+        self.assertFalse(waves["enforced"])
+        self.assertTrue(all(c["passed"] and c["enforced"] for c in checks if c is not waves))
+        self.assertIn("waves not enforced, would fail (speed sd", (out / "suite.md").read_text())
+
     def test_merge_names_the_missing_folder(self):
         out = tmpdir("suite-half")
         s0 = self.suite("--server", self.srv.address, "--index", "0", "--of", "2",

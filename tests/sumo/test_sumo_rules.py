@@ -555,14 +555,16 @@ class Shares(unittest.TestCase):
     def test_jam_on_the_ring_is_learned(self):
         # 22 cars on 230 m: every car has a leader at a jam's spacing, inside the shipped
         # model's domain (congested I-80): every step the model is asked is learned at full
-        # weight, and the rest is SUMO's approach to the ring's junctions (one per edge).
+        # weight. The ring's junctions (one per edge) are plain continuations — a priority link,
+        # no foe, no merge — so SUMO drives no approach to them (it drove 15 % of the steps near
+        # them before plain links were the model's), only the steps on their short internal
+        # lanes (26 of 13,200 here).
         t = self.scenario("ring", "--end", "300")
         self.assertEqual(t["collisions"], 0)
+        self.assertGreater(t["driven_vehicle_steps"], 10000)
         self.assertEqual(t["learned_vehicle_steps"] + t["approach_vehicle_steps"],
                          t["driven_vehicle_steps"])
-        self.assertEqual(t["out_of_domain_vehicle_steps"] + t["blended_vehicle_steps"]
-                         + t["free_road_vehicle_steps"], 0)
-        self.assertGreater(t["learned_vehicle_steps"], 0.7 * t["driven_vehicle_steps"])
+        self.assertGreater(t["learned_vehicle_steps"], 0.99 * t["driven_vehicle_steps"])
 
     def test_dawdling_is_not_a_lane_change_request(self):
         # A driven platoon of SUMO-default Krauss cars (sigma 0.5: each step SUMO's own speed is
