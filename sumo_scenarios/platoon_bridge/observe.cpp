@@ -212,6 +212,7 @@ struct Vehicle {
     // speed and `yield_until`), and whether a command is in force (`driver.commanding`).
     bool in_ctrl = false, with_stops = false, yielding = false, has_yield_until = false;
     bool commanding = false;
+    bool cmd_limited = false;   // the server limited the answer commanded last (`limited_cmds`)
     std::list<Vehicle*>::iterator in_ctrl_list;
     unsigned long long num = 0;
     long long cmd_step = -1;
@@ -592,9 +593,14 @@ struct Observer {
                     if (rpartition_head(c.approachedLane) != route[i + 1]) continue;
                     const std::string& via = c.approachedInternal;
                     auto n = into.find(c.approachedLane);
+                    // (a lower speed limit on the way or beyond: SUMO's own model slows for
+                    // it before the junction, the model knows only the lane it is on)
+                    const double limit = libsumo::Lane::getMaxSpeed(cur);
                     if (c.state == "M" && !via.empty() &&
                         libsumo::Lane::getInternalFoes(via).empty() && n != into.end() &&
-                        n->second == 1 && !merge_zone(c.approachedLane))
+                        n->second == 1 && !merge_zone(c.approachedLane) &&
+                        libsumo::Lane::getMaxSpeed(via) >= limit &&
+                        libsumo::Lane::getMaxSpeed(c.approachedLane) >= limit)
                         step = {c.approachedLane, facts(via).length + facts(c.approachedLane).length};
                     break;
                 }
@@ -999,6 +1005,7 @@ struct Observer {
             const double cmd = veh.cmd;
             if (std::fabs(v - cmd) > d.command_tolerance) {
                 count_change(veh.type, v < cmd ? "slower" : "faster");
+                if (veh.cmd_limited) ++shares[veh.type]["server_and_sumo"];   // scenario.BOTH_CHANGED
                 ++sumo_changed_by_size[size_bin(std::fabs(v - cmd))];
             }
             const Row& r = rows[veh.row];
@@ -1154,6 +1161,7 @@ struct Observer {
                 // SUMO's own (lane-change) speed is the lower: it drives this step.
                 veh.yield_speed = nv;
                 count_change(veh.type, "yield");
+                if (limited[i]) ++counts["server_and_sumo"];
                 ++commanded_steps;
                 hand_back(veh);
                 continue;
@@ -1167,6 +1175,7 @@ struct Observer {
             if (!veh.commanding) commanding_vec.push_back(&veh);
             veh.commanding = true;
             veh.cmd = nv;
+            veh.cmd_limited = limited[i] != 0;
             veh.cmd_step = t;
             commanded_vec.push_back(&veh);
         }

@@ -50,6 +50,8 @@ SHARES = ("learned", "blended", "out_of_domain", "free_road", "approach")
 # The share counts' key for the free-road steps whose leader was beyond the model's interaction
 # range at the vehicle's speed but within its farthest reach at any speed.
 FAR_LEADER = "free_road:far_leader"
+# The share counts' key for the commands that the server limited and SUMO changed as well.
+BOTH_CHANGED = "server_and_sumo"
 # How much SUMO changed a commanded speed, m/s (|resulting − commanded|), the bins' upper bounds:
 # under 0.01 m/s is rounding and SUMO's own integration, 0.01–0.1 a nudge, 0.1–1 a bound that
 # matters, beyond 1 m/s SUMO overruled the model.
@@ -436,7 +438,9 @@ def _share_summary(res: ScenarioResult) -> dict:
     total = {k: sum(c.get(k, 0) for c in res.shares.values()) for k in SHARES}
     by_input = {share: {i: sum(c.get(f"{share}:{i}", 0) for c in res.shares.values())
                         for i in DOMAIN_INPUTS} for share in ("blended", "out_of_domain")}
-    changed = sum(res.sumo_changed.values()) + res.server_limited
+    # A command the server limited and SUMO changed too is one changed command.
+    both = sum(c.get(BOTH_CHANGED, 0) for c in res.shares.values())
+    changed = sum(res.sumo_changed.values()) + res.server_limited - both
     commanded = res.commanded_steps
     by_type = {}
     for tid, c in sorted(res.shares.items()):
@@ -444,7 +448,8 @@ def _share_summary(res: ScenarioResult) -> dict:
         by_type[tid] = {**{f"{k}_vehicle_steps": c.get(k, 0) for k in SHARES},
                         "free_road_far_leader_vehicle_steps": c.get(FAR_LEADER, 0),
                         "safety_changed_vehicle_steps": (sum(ch.values())
-                                                         + c.get("server_limited", 0)),
+                                                         + c.get("server_limited", 0)
+                                                         - c.get(BOTH_CHANGED, 0)),
                         "server_limited_vehicle_steps": c.get("server_limited", 0),
                         **{f"{share}_by_input": {i: c.get(f"{share}:{i}", 0)
                                                  for i in DOMAIN_INPUTS}
@@ -467,6 +472,8 @@ def _share_summary(res: ScenarioResult) -> dict:
             "sumo_by_size": {change_size_bin(b): res.sumo_changed_by_size.get(change_size_bin(b), 0)
                              for b in (0.0, *CHANGE_SIZES_MPS)},
             "server_vehicle_limits": res.server_limited,
+            # Of those, commands SUMO changed too (each cause counts them; the total once).
+            "server_and_sumo": both,
         },
         "shares_by_vtype": by_type,
     }

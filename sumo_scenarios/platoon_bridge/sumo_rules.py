@@ -57,7 +57,7 @@ from pathlib import Path
 from .client import IdMap, Session
 from .controller import ServerDriver
 from .errors import ServerAnswerInvalid, UsageError
-from .scenario import (FAR_LEADER, FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED,
+from .scenario import (BOTH_CHANGED, FAR_LEADER, FREE_GAP, LOGGED_EVENTS, LOOKAHEAD, MINOR_LINKS, MOVING_ABOVE, RED,
                        SHARES, SPEED_TOLERANCE, STOP_BELOW,
                        ScenarioResult, _cfg_value, _loop_offsets, _Types, change_size_bin,
                        column_max,
@@ -281,7 +281,8 @@ class _LaneInfo:
         the rest of its lane) is a plain continuation: a priority link (state ``M``: no signal,
         no sign to yield at) whose way through the junction crosses or merges with no other
         (``getInternalFoes`` of its internal lane empty), the only link into its target lane,
-        and that lane not a merge's (:meth:`merge_zone`). SUMO's junction model has nobody to
+        that lane not a merge's (:meth:`merge_zone`), and no lower speed limit on the way or on
+        the target lane than on the lane it leaves. SUMO's junction model has nobody to
         weigh there, so the model may drive on (measured: the null test holds either way, and on
         SUMO's A10 motorway SUMO drove 29.6 % of the vehicle-steps, now 20.8 %). Where the route
         ends within ``reach`` m, a lane does not continue on the route, or a link is not plain:
@@ -305,8 +306,15 @@ class _LaneInfo:
                     if to.rpartition("_")[0] == route[i + 1]:
                         # (without internal lanes, a network built with --no-internal-links,
                         # the foes cannot be told: not plain)
+                        # (a lower speed limit on the way or beyond — a turn's internal lane,
+                        # a slower road: SUMO's own model slows for it before the junction, the
+                        # model knows only the lane it is on; measured: 11 and 16 vehicle-steps
+                        # above the allowed speed on two generated cities without this)
+                        limit = self.L.getMaxSpeed(cur)
                         if (state == "M" and via and not self.L.getInternalFoes(via)
-                                and self.into.get(to, 0) == 1 and not self.merge_zone(to)):
+                                and self.into.get(to, 0) == 1 and not self.merge_zone(to)
+                                and self.L.getMaxSpeed(via) >= limit
+                                and self.L.getMaxSpeed(to) >= limit):
                             step = (to, self.length(via) + self.length(to))
                         break
                 self.plain[key] = step
@@ -407,6 +415,13 @@ def _count_change(res: ScenarioResult, tid: str, cause: str) -> None:
     res.sumo_changed[cause] = res.sumo_changed.get(cause, 0) + 1
     by_type = res.sumo_changed_by_vtype.setdefault(tid, {})
     by_type[cause] = by_type.get(cause, 0) + 1
+
+
+def _count_both(shares: dict, tid: str) -> None:
+    """One command that the server limited and SUMO changed too (counted once in the
+    ``safety_changed_vehicle_steps``, under both causes in ``safety_changed_by_cause``)."""
+    counts = shares[tid]
+    counts[BOTH_CHANGED] = counts.get(BOTH_CHANGED, 0) + 1
 
 
 def _stop_within(V, vid: str, lane: str, pos: float, reach: float, with_stops: set) -> bool:
@@ -729,6 +744,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
     last_lane: dict[str, str] = {}
     edge_of: dict[str, str] = {}
     commanded: dict[str, float] = {}   # driven vehicle → the speed commanded for this step
+    limited_cmds: set[str] = set()     # those of them whose answer the server limited
     yielding: dict[str, float] = {}    # driven vehicle SUMO drives → the model's speed for it
     last_commanded: dict[str, float] = {}
     yield_until: dict[str, float] = {}   # SUMO drives a yielding vehicle at least until then
@@ -894,6 +910,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     continue
                 if abs(v - cmd) > COMMAND_TOLERANCE:
                     _count_change(res, type_of[vid], "slower" if v < cmd else "faster")
+                    if vid in limited_cmds:
+                        _count_both(shares, type_of[vid])
                     size = change_size_bin(abs(v - cmd))
                     res.sumo_changed_by_size[size] = res.sumo_changed_by_size.get(size, 0) + 1
                 own = sub[vid].get(K_OWN, v)
@@ -907,6 +925,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     del yielding[vid]   # the model is the slower one again: it commands
             res.commanded_steps += len(commanded)
             last_commanded, commanded = commanded, {}
+            limited_cmds = set()
             drive = bool(ctrl) and driver.driving
             # The vehicles SUMO's lane changer asks to make room: a vehicle that wants to change
             # lanes blinks (SUMO sets the blinker from its lane-change wish) and asks its follower
@@ -1056,6 +1075,7 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         if type_of[name] in twins:
                             V.setType(name, type_of[name])
                 ctrl, commanded, yielding = {}, {}, {}
+                limited_cmds = set()
                 continue
             ended = []
             t_apply = time.perf_counter()
@@ -1099,6 +1119,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                         # SUMO's own (lane-change) speed is the lower: it drives this step.
                         yielding[name] = nv
                         _count_change(res, type_of[name], "yield")
+                        if lim_hit:
+                            _count_both(shares, type_of[name])
                         res.commanded_steps += 1
                         hand_back(name)
                         continue
@@ -1110,6 +1132,8 @@ def _run(sumo, cfg, session, vtypes, end, on_server_loss, log, record, leader_le
                     V.setSpeed(name, nv)
                     driver.commanding.add(name)
                     commanded[name] = nv
+                    if lim_hit:
+                        limited_cmds.add(name)
             for name in set(driver.commanding) - ctrl.keys():
                 driver.commanding.discard(name)
         t_done = time.perf_counter()

@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 import unittest
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from support import binary, run_bridge, tmpdir
@@ -635,6 +636,59 @@ class Shares(unittest.TestCase):
         self.assertEqual(t["free_road_far_leader_vehicle_steps"], n)
         self.assertEqual(t["shares_by_vtype"]["car"]["free_road_far_leader_vehicle_steps"], n)
         self.assertEqual(t["out_of_domain_vehicle_steps"], 0)
+
+    def test_a_plain_link_is_the_models_unless_the_limit_drops(self):
+        # Two 1 km roads at 25 m/s joined by a priority junction (link state M, no foe, the
+        # only link into its lane): a plain continuation. Straight on, SUMO leaves the approach
+        # to the model; as a sharp left turn, whose internal lane netconvert limits to a few m/s,
+        # SUMO's own model drives the approach (it slows for the turn before the junction; the
+        # model knows only the lane it is on: without that rule three of its commands entered
+        # the turn above the allowed speed here, and 11 on a generated city).
+        def cfg(name: str, c: tuple[int, int]) -> str:
+            d = tmpdir(name)
+            (d / "n.nod.xml").write_text(f'<nodes><node id="a" x="0" y="0"/><node id="b" x="1000" '
+                                         f'y="0"/><node id="c" x="{c[0]}" y="{c[1]}"/></nodes>')
+            (d / "n.edg.xml").write_text(
+                '<edges><edge id="ab" from="a" to="b" numLanes="1" speed="25"/>'
+                '<edge id="bc" from="b" to="c" numLanes="1" speed="25"/></edges>')
+            p = subprocess.run(["netconvert", "-n", "n.nod.xml", "-e", "n.edg.xml", "-o",
+                                "net.net.xml", "--no-warnings"], cwd=d, capture_output=True,
+                               text=True)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            net = (d / "net.net.xml").read_text()
+            self.assertIn('from="ab" to="bc" fromLane="0" toLane="0" via=":b_0_0"', net)
+            self.assertIn('state="M"', net)
+            (d / "r.rou.xml").write_text(
+                '<routes><vType id="lead" sigma="0"/><vType id="car" sigma="0"><param '
+                'key="platoon.driven" value="true"/></vType><route id="r" edges="ab bc"/>'
+                '<vehicle id="L" type="lead" route="r" depart="0" departSpeed="max"/>'
+                '<flow id="f" type="car" route="r" begin="4" end="60" period="4" '
+                'departSpeed="max"/></routes>')
+            (d / "run.sumocfg").write_text(
+                '<configuration><input><net-file value="net.net.xml"/><route-files '
+                'value="r.rou.xml"/></input><time><end value="150"/><step-length value="0.5"/>'
+                '</time></configuration>')
+            return str(d / "run.sumocfg")
+
+        runs, speed = {}, {}
+        for name, c in (("straight", (2000, 0)), ("turn", (1000, 1000))):
+            config = cfg(f"plain-{name}", c)
+            lane = ET.parse(Path(config).parent / "net.net.xml").getroot().find(
+                ".//lane[@id=':b_0_0']")
+            speed[name] = float(lane.get("speed"))
+            out = tmpdir(f"plain-{name}-out")
+            p = with_drop_in_server("scenario", "--config", config, "--out", str(out))
+            self.assertEqual(p.returncode, 0, p.stderr[-3000:])
+            print(f"\nplain link, {name}: {p.stdout.strip()}", file=sys.stderr)
+            runs[name] = json.loads((out / "summary.json").read_text())
+        turn, straight = runs["turn"], runs["straight"]
+        self.assertEqual(speed["straight"], 25.0)
+        self.assertLess(speed["turn"], 8.0, "the premise: a slow turn")
+        self.assertEqual(turn["speed_limit_violations_commanded"], 0)
+        self.assertEqual(straight["speed_limit_violations"], 0)
+        for s in runs.values():
+            self.assertGreater(s["learned_vehicle_steps"], 0.4 * s["driven_vehicle_steps"])
+        self.assertGreater(turn["approach_vehicle_steps"], 2 * straight["approach_vehicle_steps"])
 
     def test_every_vtype_means_every_road_vtype(self):
         # `--vtypes '*'` (compare and null on a network nobody marked) drives the road vTypes;
