@@ -61,7 +61,8 @@ def _row(name: str, who: str, s: dict) -> str:
 
 def _shares(s: dict) -> str:
     """learned / blended / outside the domain / free road / junction, % of the driven
-    vehicle-steps, and the % of commands SUMO changed (at all / by 0.1 m/s or more)."""
+    vehicle-steps, and the % of commands the safety layer changed (SUMO or the server's vehicle
+    limits, at all / SUMO by 0.1 m/s or more)."""
     n = s.get("driven_vehicle_steps") or 0
     if not n:
         return "- | - | - | - | - | - | - | -"
@@ -172,7 +173,7 @@ def merge(a, names: list[str]) -> int:
     head = ("| scenario | driver | mean speed m/s | free-flow speed m/s | max flow veh/h | speed sd "
             "m/s | collisions | teleports | emergency brakings | speed-limit violations | "
             "red-light violations | min bumper gap m | learned % | blended % | outside the "
-            "domain % | free road % | approach % | learned % of the leader-in-range steps | SUMO changed % (any / ≥ 0.1 m/s) | domain left by "
+            "domain % | free road % | approach % | learned % of the leader-in-range steps | safety layer changed % (any / SUMO by ≥ 0.1 m/s) | domain left by "
             "v/Δv/s % |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     md = ("Drop-in suite: the vehicles of the marked vTypes driven by the server (learned) and by "
@@ -183,10 +184,10 @@ def merge(a, names: list[str]) -> int:
           "the model's interaction range at the vehicle's speed) and SUMO's own model approaching "
           "a junction or a stop, behind a junction's foe, making room for a lane change or in a "
           "merge; learned % of the leader-in-range steps: learned over learned + blended + outside "
-          "the domain; SUMO "
-          "changed: commanded speeds SUMO lowered or bounded (its safe speed, limits ahead, "
-          "lane-change cooperation), at all and by 0.1 m/s or "
-          "more (most smaller changes are standing cars' creep that SUMO holds at 0); domain left by: of the blended and "
+          "the domain; safety layer changed: commands SUMO lowered or bounded (its safe speed, "
+          "limits ahead, lane-change cooperation) or the server held to the vehicle's accel, "
+          "decel or allowed speed, at all, and those SUMO changed by 0.1 m/s or more (most "
+          "smaller changes are standing cars' creep that SUMO holds at 0); domain left by: of the blended and "
           "outside-the-domain steps, the % whose speed, Δv or spacing was furthest outside the "
           "model's domain.\n\n" + head + "\n" +
           "\n".join(rows) + "\n")
