@@ -422,9 +422,11 @@ class Scenarios(unittest.TestCase):
         self.assertGreater(s["driven_vehicles"], 100)
         self.assertEqual(s["red_light_violations"], 0, s["red_light_events"])
         self.assertLessEqual(s["free_flow_speed_mps"], 13.89 + 1e-3)
-        # The red lights made it stop: the safety layer (the stop point) changed commands.
+        # The red lights made it stop: SUMO (its stop at the line, its safe speed behind the
+        # queue) lowered commands. (A standing car held at 0 where its answer would reverse it
+        # is no change, so the server's own limits may well be none here.)
         self.assertGreater(s["safety_changed_vehicle_steps"], 0)
-        self.assertGreater(s["safety_changed_by_cause"]["server_vehicle_limits"], 0)
+        self.assertGreater(s["safety_changed_by_cause"]["sumo_slower"], 0)
 
     def test_traffic_lights_at_one_second_steps(self):
         # At 1 s steps a light that switches at the start of a step governs that whole step: the

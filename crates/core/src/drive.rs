@@ -664,7 +664,9 @@ pub struct Decision {
     pub accel: MetresPerSecondSquared,
     /// The model's share in it before the limits (1 = the model alone, 0 = the fallback alone).
     pub model_weight: f64,
-    /// Whether the allowed speed or the safe speed changed the blended answer.
+    /// Whether the allowed speed or the safe speed changed the blended answer (not the
+    /// kinematics' floor: a standing vehicle whose answer would reverse it is held at 0, as
+    /// `v(t+1) = max(0, v + a·dt)` holds it, and that is no limit).
     pub limited: bool,
     /// Whether it brakes harder than the vehicle's comfortable decel (only the safe speed asks
     /// for that).
@@ -760,11 +762,10 @@ pub fn decide_in(
     // The safe speed, behind the leader and before the stop point: the one limit allowed to
     // brake beyond decel.
     if frame == Frame::Simulator {
-        let a = a.max(-v / dt);
         return Decision {
-            accel: MetresPerSecondSquared(a),
+            accel: MetresPerSecondSquared(a.max(-v / dt)),
             model_weight: weight,
-            limited: a != chosen,
+            limited: a.max(-v / dt) != chosen.max(-v / dt),
             emergency: false,
         };
     }
@@ -795,7 +796,7 @@ pub fn decide_in(
     Decision {
         accel: MetresPerSecondSquared(a),
         model_weight: weight,
-        limited: a != chosen,
+        limited: a != chosen.max(-v / dt),
         emergency: a < -decel - 1e-9,
     }
 }
@@ -1468,6 +1469,32 @@ mod tests {
         fast.limits.allowed_speed = MetresPerSecond(30.0);
         let d = decide_in(0.0, &fast, Some(&domain()), Seconds(0.5), Frame::Simulator);
         assert!((d.accel.get() + 2.0).abs() < 1e-12 && d.limited, "{d:?}");
+    }
+
+    #[test]
+    fn a_standing_vehicle_held_at_zero_is_not_limited() {
+        // Standing 9 m behind a standing leader (inside the domain): the model answers a little
+        // braking, which would reverse the car; the kinematics hold it at 0 (v + a·dt ≥ 0), in
+        // either frame, and that is not a limit. Moving at 0.2 m/s it stops within the step:
+        // not a limit either, unless the safe speed asks for more than stopping.
+        for frame in [Frame::Full, Frame::Simulator] {
+            let s = situation(0.0, 0.0, 9.0, true);
+            let d = decide_in(-0.3, &s, Some(&domain()), Seconds(0.5), frame);
+            assert_eq!(d.accel.get(), 0.0, "{frame:?} {d:?}");
+            assert!(!d.limited && !d.emergency, "{frame:?} {d:?}");
+            let s = situation(0.2, 0.0, 9.0, true);
+            let d = decide_in(-1.0, &s, Some(&domain()), Seconds(0.5), frame);
+            assert!((d.accel.get() + 0.4).abs() < 1e-12, "{frame:?} {d:?}");
+            assert!(!d.limited, "{frame:?} {d:?}");
+        }
+        // Asked to move off at the allowed speed's edge, it is held there: a limit.
+        let mut s = situation(12.0, 12.0, 30.0, true);
+        s.limits.allowed_speed = MetresPerSecond(12.0);
+        let d = decide_in(0.5, &s, Some(&domain()), Seconds(0.5), Frame::Simulator);
+        assert!(
+            d.model_weight == 1.0 && d.accel.get().abs() < 1e-12 && d.limited,
+            "{d:?}"
+        );
     }
 
     #[test]
