@@ -185,8 +185,8 @@ def merge(a, names: list[str]) -> int:
           "a junction or a stop, behind a junction's foe, making room for a lane change or in a "
           "merge; learned % of the leader-in-range steps: learned over learned + blended + outside "
           "the domain; safety layer changed: commands SUMO lowered or bounded (its safe speed, "
-          "limits ahead, lane-change cooperation) or the server held to the vehicle's accel, "
-          "decel or allowed speed, at all, and those SUMO changed by 0.1 m/s or more (most "
+          "limits ahead, lane-change cooperation) or the server held to the vehicle's allowed "
+          "speed, at all, and those SUMO changed by 0.1 m/s or more (most "
           "smaller changes are standing cars' creep that SUMO holds at 0); domain left by: of the blended and "
           "outside-the-domain steps, the % whose speed, Δv or spacing was furthest outside the "
           "model's domain.\n\n" + head + "\n" +
