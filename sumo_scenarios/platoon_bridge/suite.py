@@ -148,13 +148,18 @@ def merge(a, names: list[str]) -> int:
     """The table, the checks, suite.md and suite.json from OUT/{name}-{driver}/summary.json."""
     runs = _read_summaries(a.out, names)
     rows, results, hard_failures = [], {}, []
+    # A skipped check is measured and reported, not enforced (`--no-wave-check`).
+    skipped = {"waves"} if a.no_wave_check else set()
+
+    def word(c, ok):
+        return ("ok" if ok else "FAILED") if c not in skipped else (
+            "not enforced, " + ("would pass" if ok else "would fail"))
+
     for name in names:
         learned, sumo = runs[name]["learned"], runs[name]["sumo"]
         if learned["driven_vehicles"] == 0:
             hard_failures.append(f"{name}: the server drove no vehicle")
         cs = checks(learned, sumo, name)
-        # A skipped check is measured and reported, not enforced (`--no-wave-check`).
-        skipped = {"waves"} if getattr(a, "no_wave_check", False) else set()
         for c, ok, detail in cs:
             if not ok and c not in skipped:
                 hard_failures.append(f"{name}: {c}: {detail}")
@@ -163,10 +168,6 @@ def merge(a, names: list[str]) -> int:
                                      "enforced": c not in skipped} for c, ok, d in cs]}
         rows.append(_row(name, f"learned ({learned['model']})", learned))
         rows.append(_row(name, "SUMO (vType's model)", sumo))
-
-        def word(c, ok):
-            return ("ok" if ok else "FAILED") if c not in skipped else (
-                "not enforced, " + ("would pass" if ok else "would fail"))
         verdict = ", ".join(f"{c} {word(c, ok)}" + (f" ({d})" if d and c not in SAFETY else "")
                             for c, ok, d in cs)
         rows.append(f"| {name} | checks | {verdict} ||||||||||||||||||")

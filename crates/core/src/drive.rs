@@ -342,8 +342,8 @@ impl OperatingDomain {
     /// The model's interaction range at speed `v` (m/s): the spacing beyond which the domain
     /// gives the model no weight at that speed, whatever Δv (the upper end plus margin of
     /// [`OperatingDomain::spacing_at`]). A leader further ahead leaves the vehicle on a free
-    /// road as far as the model is concerned: the recorded drivers at that speed were never
-    /// recorded so far behind a leader (at 5 m/s beyond about 40 m, a time headway of 8 s).
+    /// road as far as the model is concerned: no driver of its data at that speed was recorded
+    /// so far behind a leader (the drop-in model's: at 5 m/s beyond about 40 m, an 8 s headway).
     /// The share accounting counts such a step as free road; at most
     /// [`OperatingDomain::interaction_range_m`].
     pub fn interaction_range_at_m(&self, v: f64) -> f64 {

@@ -848,30 +848,12 @@ mod tests {
             spacing_by_speed: Vec::new(),
         };
         assert_eq!(domain.interaction_range_m(), 50.0);
-        let model = platoon_model::LstmModel::new(
-            "test",
-            Seconds(0.5),
-            platoon_model::Normalizer::IDENTITY,
-            platoon_model::LstmWeights::random(&[8], 3),
-        )
-        .expect("valid model")
-        .with_domain(Some(domain));
-        let mut s = session_of(model, 10);
-        s.opts.drop_in = true;
+        let mut s = drop_in_session_with(domain);
         let t = Instant::now();
         let mut r = request(0, &[1, 2, 3]);
         r.spacing_m = vec![60.0, 45.0, 20.0];
         s.step(batch(r), t).unwrap();
-        let n = |d: DropInDriver| s.metrics.drop_in_steps[d as usize].get();
-        assert_eq!(
-            [
-                n(DropInDriver::FreeRoad),
-                n(DropInDriver::Blended),
-                n(DropInDriver::Learned),
-                n(DropInDriver::OutOfDomain)
-            ],
-            [1, 1, 1, 0]
-        );
+        assert_eq!(drop_in_counts(&s), [1, 1, 1, 0]);
     }
 
     /// With spacing bands the interaction range is the one at the vehicle's speed: 60 m behind
@@ -902,6 +884,17 @@ mod tests {
         };
         assert_eq!(domain.interaction_range_m(), 80.0);
         assert_eq!(domain.interaction_range_at_m(2.0), 40.0);
+        let mut s = drop_in_session_with(domain);
+        let mut r = request(0, &[1, 2, 3, 4]);
+        r.speed_mps = vec![2.0, 2.0, 25.0, 8.0];
+        r.leader_speed_mps = vec![2.0, 2.0, 25.0, 0.0];
+        r.spacing_m = vec![60.0, 35.0, 60.0, 20.0];
+        s.step(batch(r), Instant::now()).unwrap();
+        assert_eq!(drop_in_counts(&s), [1, 1, 1, 1]);
+    }
+
+    /// A drop-in session (0.5 s) of a random LSTM with `domain`.
+    fn drop_in_session_with(domain: platoon_core::OperatingDomain) -> Session {
         let model = platoon_model::LstmModel::new(
             "test",
             Seconds(0.5),
@@ -912,21 +905,18 @@ mod tests {
         .with_domain(Some(domain));
         let mut s = session_of(model, 10);
         s.opts.drop_in = true;
-        let mut r = request(0, &[1, 2, 3, 4]);
-        r.speed_mps = vec![2.0, 2.0, 25.0, 8.0];
-        r.leader_speed_mps = vec![2.0, 2.0, 25.0, 0.0];
-        r.spacing_m = vec![60.0, 35.0, 60.0, 20.0];
-        s.step(batch(r), Instant::now()).unwrap();
+        s
+    }
+
+    /// The session's drop-in counts: free road, blended, learned, outside the domain.
+    fn drop_in_counts(s: &Session) -> [u64; 4] {
         let n = |d: DropInDriver| s.metrics.drop_in_steps[d as usize].get();
-        assert_eq!(
-            [
-                n(DropInDriver::FreeRoad),
-                n(DropInDriver::Blended),
-                n(DropInDriver::Learned),
-                n(DropInDriver::OutOfDomain)
-            ],
-            [1, 1, 1, 1]
-        );
+        [
+            n(DropInDriver::FreeRoad),
+            n(DropInDriver::Blended),
+            n(DropInDriver::Learned),
+            n(DropInDriver::OutOfDomain),
+        ]
     }
 
     fn session(max_vehicles: usize) -> Session {
